@@ -1,0 +1,404 @@
+"""The cycle-based traffic-signal environment: one PettingZoo step per signal cycle.
+
+================== ============================================================================
+Import             ``from tsc_env import parallel_env, env`` or
+                   ``pettingzoo.make("parallel", "tsc/Arterial5-v0")`` after ``import tsc_env``
+Actions            Continuous
+Parallel API       Yes (every agent acts at the same cycle boundary)
+Agents             one per signalized intersection (its SUMO traffic-light id);
+                   arterial5: ``J1`` .. ``J5``
+Action space       ``Box(min_green_s, max_green_s, shape=(n_j,), float32)``: the green durations
+                   (seconds) of the agent's next cycle, one per controllable green phase
+Observation space  ``Box`` (see :mod:`tsc_env.observations`; default ``4 L_j + n_j + 1``)
+Rewards            ``-(waiting vehicle-seconds in the cycle) / ell(a)``, ``ell(a) = C / delta_s``;
+                   ``reward="global"`` (network, default), ``"local"`` (own incoming lanes) or a
+                   callable; both are always in ``infos[agent]``
+Episode            the scenario's window [begin, end] after a warm-up under the base plan;
+                   truncated when the next cycle would end after ``end``; never terminated
+================== ============================================================================
+
+Step semantics (DESIGN.md section 5). At a cycle boundary each agent gives the greens of its next
+cycle. The env checks every action (shape, finiteness, the agent set) before touching the
+simulation; then clips each to its bounds, projects it onto the shared cycle C (the Euclidean
+projection onto ``{sum g = C - L_j, min <= g <= max}``, rounded to whole seconds keeping the sum),
+installs all plans at once, simulates C seconds and returns. Out-of-range but finite values are
+therefore clipped and projected, not errors; what ran is ``infos[agent]["greens"]``.
+
+Arguments of :class:`CycleSignalEnv`:
+
+================= ===========================================================================
+``scenario``      a :class:`~tsc_env.scenarios.Scenario` or its name (``"arterial5"``)
+``plan``          the base plan (warm-up, first ``last_greens``, the cycle C); default: the
+                  scenario's current plan. A :class:`~tsc_env.plan.SignalPlan` or a JSON path
+``cycle``         ``"shared"``: all intersections run one cycle C (the paper's constraint)
+``cycle_s``       C in seconds; default the base plan's (if the base plan's cycles differ, its
+                  longest cycle clipped to what every intersection can run)
+``delta_s``       sampling step in seconds (default 5)
+``reward``        ``"global"``, ``"local"`` or ``f(agent, r_local, r_global, info)``
+``observation``   ``"default"``, ``"queue"``, an ObservationFunction or ``f(reading, spec)``
+``record_trace``  put the cycle's per-sampling-step data in ``infos[agent]["trace"]``
+``warmup_s``      override the scenario's warm-up (seconds)
+``seed``          seeds the sequence of SUMO seeds used by ``reset()`` without a seed
+``backend``       ``"libsumo"`` (default, one live env per process) or ``"traci"``
+================= ===========================================================================
+
+``infos[agent]`` after every step: ``greens`` (executed, seconds), ``cycle_s``, ``time_s`` (the
+cycle's start), ``reward_local``, ``reward_global``; with ``record_trace`` also ``trace``; after
+the last step also ``episode`` (:mod:`tsc_env.metrics`, from SUMO's tripinfo).
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import shutil
+import tempfile
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+from pettingzoo.utils.conversions import parallel_to_aec
+
+from tsc_env.metrics import EpisodeMetrics, episode_metrics
+from tsc_env.network import read_layouts
+from tsc_env.observations import AgentSpec, ObservationFunction, Reading, make_observation
+from tsc_env.plan import IntersectionProgram, PlanError, SignalPlan
+from tsc_env.rewards import RewardFn, cycle_reward, resolve_reward
+from tsc_env.scenarios import Scenario, get_scenario
+from tsc_env.simulation import (
+    LANE_MEAN_SPEED,
+    LANE_QUEUE,
+    LANE_VEHICLES,
+    LANE_WAITING,
+    Simulation,
+    SimulationConfig,
+)
+
+_LANE_VARS = (LANE_QUEUE, LANE_VEHICLES, LANE_MEAN_SPEED, LANE_WAITING)
+
+
+def default_shared_cycle(plan: SignalPlan) -> int:
+    """The documented rule for C: the plan's shared cycle, or else its longest cycle clipped to
+    the range every intersection can run."""
+    if plan.shared_cycle_s is not None:
+        return plan.shared_cycle_s
+    lo, hi = plan.shared_cycle_range_s
+    if lo > hi:
+        raise PlanError(f"no cycle length fits every intersection: their green bounds allow "
+                        f"{ {p.tls_id: p.cycle_range_s for p in plan} }")
+    return int(np.clip(max(plan.cycles_s.values()), lo, hi))
+
+
+class CycleSignalEnv(ParallelEnv):
+    """PettingZoo parallel env over SUMO; one step is one signal cycle (see module docstring)."""
+
+    metadata = {"name": "tsc_cycle_signal_v0", "render_modes": [], "is_parallelizable": True}
+
+    def __init__(
+        self,
+        scenario: str | Scenario = "arterial5",
+        *,
+        plan: SignalPlan | str | os.PathLike | None = None,
+        cycle: str = "shared",
+        cycle_s: int | None = None,
+        delta_s: int = 5,
+        reward: str | RewardFn = "global",
+        observation: str | ObservationFunction | Callable = "default",
+        record_trace: bool = False,
+        warmup_s: int | None = None,
+        seed: int | None = None,
+        backend: str = "libsumo",
+        render_mode: str | None = None,
+    ):
+        if render_mode is not None:
+            raise ValueError(f"render_mode={render_mode!r}; this env renders nothing (None)")
+        if cycle != "shared":
+            raise ValueError(f"cycle={cycle!r}; valid: 'shared' (every intersection one cycle)")
+        if not (isinstance(delta_s, (int, np.integer)) and delta_s >= 1):
+            raise ValueError(f"delta_s={delta_s!r}; expected a whole number of seconds >= 1")
+        self.scenario = get_scenario(scenario)
+        self.files = self.scenario.files()
+        if plan is None:
+            plan = self.scenario.current_plan()
+        elif not isinstance(plan, SignalPlan):
+            plan = SignalPlan.load(plan)
+        expected = self.scenario.current_plan().tls_ids
+        if set(plan.tls_ids) != set(expected):
+            raise PlanError(f"plan intersections {sorted(plan.tls_ids)} do not match scenario "
+                            f"{self.scenario.name!r}: {sorted(expected)}")
+        self.cycle_s = int(cycle_s) if cycle_s is not None else default_shared_cycle(plan)
+        self.base_plan = plan.project(self.cycle_s)  # raises PlanError if C is infeasible
+        self.delta_s = int(delta_s)
+        self.warmup_s = self.scenario.warmup_s if warmup_s is None else int(warmup_s)
+        if not 0 <= self.warmup_s <= self.scenario.begin_s:
+            raise ValueError(f"warmup_s={self.warmup_s}; expected 0 <= warmup_s <= begin "
+                             f"({self.scenario.begin_s} s)")
+        if self.cycle_s > self.scenario.end_s - self.scenario.begin_s:
+            raise ValueError(f"cycle_s={self.cycle_s} is longer than the episode window "
+                             f"({self.scenario.end_s - self.scenario.begin_s} s)")
+        self.reward_mode = reward
+        self._reward_fn = resolve_reward(reward)
+        self._observe = make_observation(observation)
+        self.record_trace = bool(record_trace)
+        self.backend = backend
+        self.render_mode = None
+
+        self.possible_agents = list(self.base_plan.tls_ids)
+        self.agents: list[str] = []
+        layouts = read_layouts(self.files.net_file, self.possible_agents)
+        self.specs: dict[str, AgentSpec] = {}
+        for prog in self.base_plan:
+            lay = layouts[prog.tls_id]
+            self.specs[prog.tls_id] = AgentSpec(
+                prog.tls_id, lay.incoming_lanes,
+                np.array([lay.lane_speed_mps[ln] for ln in lay.incoming_lanes], np.float32),
+                prog.n_greens, np.asarray(prog.min_green_s, np.float32),
+                np.asarray(prog.max_green_s, np.float32))
+        self.observation_spaces = {a: self._observe.space(s) for a, s in self.specs.items()}
+        self.action_spaces = {
+            a: spaces.Box(s.min_green_s, s.max_green_s, dtype=np.float32)
+            for a, s in self.specs.items()}
+        # Lanes of all agents concatenated, with each agent's slice, for vectorized sums.
+        self._lanes = [ln for a in self.possible_agents for ln in self.specs[a].incoming_lanes]
+        counts = [len(self.specs[a].incoming_lanes) for a in self.possible_agents]
+        starts = np.cumsum([0, *counts])
+        self._slices = {a: slice(int(s), int(s) + c)
+                        for a, s, c in zip(self.possible_agents, starts, counts)}
+
+        self._seed_rng = np.random.default_rng(seed)
+        self._sim: Simulation | None = None
+        self._workdir = Path(tempfile.mkdtemp(prefix="tsc-env-"))
+        self._base_add = self.base_plan.write_sumo_additional(
+            self._workdir / "base_plan.add.xml", program_id="tsc-base",
+            align_to_s=self.scenario.begin_s)
+        self._done = True
+        self.seed_used: int | None = None
+
+    # -- PettingZoo API ----------------------------------------------------------------------
+    @functools.cache  # noqa: B019 - the spaces are fixed per env
+    def observation_space(self, agent: str) -> spaces.Box:
+        return self.observation_spaces[agent]
+
+    @functools.cache  # noqa: B019
+    def action_space(self, agent: str) -> spaces.Box:
+        return self.action_spaces[agent]
+
+    def sumo_config(self, seed: int) -> SimulationConfig:
+        """The SUMO run an episode with this seed uses; plain ``sumo`` with it is the reference."""
+        sc = self.scenario
+        return SimulationConfig(
+            net_file=self.files.net_file, route_files=self.files.route_files,
+            additional_files=(*self.files.additional_files, str(self._base_add)),
+            begin_s=sc.begin_s - self.warmup_s, end_s=sc.end_s, seed=int(seed),
+            tripinfo_file=str(self._workdir / "tripinfo.xml"),
+            statistics_file=str(self._workdir / "statistics.xml"),
+            time_to_teleport_s=sc.time_to_teleport_s, extra_args=sc.sumo_args,
+            backend=self.backend)
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        """Start a fresh SUMO run (seeded), simulate the warm-up, observe at ``begin``."""
+        self._close_sim()
+        if seed is None:
+            seed = int(self._seed_rng.integers(0, 2**31 - 1))
+        elif not isinstance(seed, (int, np.integer)) or isinstance(seed, bool):
+            raise ValueError(f"seed={seed!r}; expected an integer")
+        self.seed_used = int(seed)
+        self._sim = Simulation(self.sumo_config(self.seed_used)).start()
+        sim = self._sim
+        sim.subscribe_lanes(self._lanes, _LANE_VARS)
+        self._edges = sim.edge_ids()
+        sim.subscribe_edges(self._edges, (LANE_QUEUE,))
+        sim.step(self.scenario.begin_s)
+        self._time = sim.time_s
+        self._last_greens = {p.tls_id: np.asarray(p.greens_s, np.float32) for p in self.base_plan}
+        self._last_cycle = {a: float(self.cycle_s) for a in self.possible_agents}
+        self._metrics: EpisodeMetrics | None = None
+        self.agents = list(self.possible_agents)
+        self._done = False
+        lanes = self._read_lanes()
+        obs = {a: self._observation(a, lanes) for a in self.agents}
+        infos = {a: {"time_s": self._time, "cycle_s": self.cycle_s} for a in self.agents}
+        return obs, infos
+
+    def step(self, actions: Mapping[str, Any]):
+        """Run one cycle with every agent's greens; see the module docstring."""
+        if self.seed_used is None:
+            raise RuntimeError("step() called before reset(); call reset() first")
+        if self._done or self._sim is None:
+            raise RuntimeError("the episode is over (truncated or closed); call reset() to start "
+                               "a new one")
+        programs = self._validate(actions)
+        sim, t0, C, d = self._sim, self._time, self.cycle_s, self.delta_s
+        for prog in programs.values():
+            sim.install_cycle(prog)
+
+        n_steps = -(-C // d)
+        local_wait = np.zeros((n_steps, len(self._lanes)), np.float64)
+        global_wait = np.zeros(n_steps, np.float64)
+        trace_obs: dict[str, list[np.ndarray]] = {a: [] for a in self.agents}
+        trace_lanes = self.record_trace
+        lanes = None
+        for k in range(n_steps):
+            if trace_lanes:
+                lanes = lanes if lanes is not None else self._read_lanes()
+                for a in self.agents:
+                    trace_obs[a].append(self._observation(a, lanes, cycle_time_s=k * d))
+            for _ in range(min(d, C - k * d)):
+                sim.step()
+                lane_res = sim.lane_results()
+                local_wait[k] += [lane_res[ln][LANE_QUEUE] for ln in self._lanes]
+                global_wait[k] += sum(v[LANE_QUEUE] for v in sim.edge_results().values())
+            lanes = self._lanes_from(lane_res) if trace_lanes else None
+        self._time = sim.time_s
+
+        for a, prog in programs.items():
+            self._last_greens[a] = np.asarray(prog.greens_s, np.float32)
+        per_agent = {a: local_wait[:, s].sum(axis=1) for a, s in self._slices.items()}
+        r_global = cycle_reward(global_wait.sum(), C, d)
+        truncated = self._time + C > self.scenario.end_s
+        if truncated:
+            self._finish_episode()
+
+        lanes = self._read_lanes() if not truncated else self._final_lanes
+        obs, rewards, infos = {}, {}, {}
+        for a in self.agents:
+            r_local = cycle_reward(per_agent[a].sum(), C, d)
+            info = {"greens": np.asarray(programs[a].greens_s, np.float32), "cycle_s": C,
+                    "time_s": t0, "reward_local": r_local, "reward_global": r_global}
+            if self.record_trace:
+                info["trace"] = self._trace(a, programs[a], trace_obs[a], per_agent[a],
+                                            global_wait, t0)
+            if truncated:
+                info["episode"] = self._metrics.to_dict()
+            rewards[a] = float(self._reward_fn(a, r_local, r_global, info))
+            obs[a] = self._observation(a, lanes)
+            infos[a] = info
+        terminations = dict.fromkeys(self.agents, False)
+        truncations = dict.fromkeys(self.agents, truncated)
+        if truncated:
+            self.agents = []
+        return obs, rewards, terminations, truncations, infos
+
+    def close(self) -> None:
+        self._close_sim()
+        self._done = True
+        self.agents = []
+
+    def __del__(self):
+        try:
+            self._close_sim()
+            shutil.rmtree(self._workdir, ignore_errors=True)
+        except Exception:
+            pass
+
+    # -- properties a user may read ------------------------------------------------------------
+    @property
+    def time_s(self) -> int:
+        """Simulation time of the current cycle boundary (seconds)."""
+        return self._time
+
+    @property
+    def episode_metrics(self) -> EpisodeMetrics | None:
+        """Metrics of the finished episode (``None`` until the last step)."""
+        return self._metrics
+
+    @property
+    def n_cycles(self) -> int:
+        """Steps per episode: whole cycles that fit in the window."""
+        return (self.scenario.end_s - self.scenario.begin_s) // self.cycle_s
+
+    # -- internals -----------------------------------------------------------------------------
+    def _validate(self, actions: Mapping[str, Any]) -> dict[str, IntersectionProgram]:
+        """Check every action first, then build the projected programs; nothing is applied."""
+        if not isinstance(actions, Mapping):
+            raise ValueError("actions must be a dict agent -> greens, got "
+                             f"{type(actions).__name__}")
+        missing = [a for a in self.agents if a not in actions]
+        unknown = [a for a in actions if a not in self.agents]
+        if missing or unknown:
+            raise ValueError(f"actions must have exactly one entry per agent {self.agents}; "
+                             f"missing {missing}, unknown {unknown}")
+        greens = {}
+        for a in self.agents:
+            spec = self.specs[a]
+            valid = (f"expected shape ({spec.n_greens},) green durations in seconds, within "
+                     f"[{spec.min_green_s.tolist()}, {spec.max_green_s.tolist()}]")
+            try:
+                x = np.asarray(actions[a], dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ValueError(f"agent {a!r}: action {actions[a]!r} is not numeric; "
+                                 f"{valid}") from None
+            if x.shape != (spec.n_greens,):
+                raise ValueError(f"agent {a!r}: action has shape {x.shape}; {valid}")
+            if not np.all(np.isfinite(x)):
+                raise ValueError(f"agent {a!r}: action {x.tolist()} has NaN or inf; {valid}")
+            greens[a] = x
+        return {a: self.base_plan[a].with_greens(self.base_plan[a].project(
+            np.clip(x, self.specs[a].min_green_s, self.specs[a].max_green_s), self.cycle_s))
+            for a, x in greens.items()}
+
+    def _read_lanes(self) -> dict[str, np.ndarray]:
+        return self._lanes_from(self._sim.lane_results())
+
+    def _lanes_from(self, res: Mapping[str, Mapping[int, float]]) -> dict[str, np.ndarray]:
+        arr = np.array([[res[ln][v] for v in _LANE_VARS] for ln in self._lanes], np.float32)
+        return {"queue": arr[:, 0], "vehicles": arr[:, 1], "speed": arr[:, 2], "waiting": arr[:, 3]}
+
+    def _observation(self, agent: str, lanes: Mapping[str, np.ndarray], *,
+                     cycle_time_s: int = 0) -> np.ndarray:
+        spec, s = self.specs[agent], self._slices[agent]
+        t = self._time + cycle_time_s
+        sc = self.scenario
+        reading = Reading(lanes["queue"][s], lanes["vehicles"][s], lanes["speed"][s],
+                          lanes["waiting"][s], self._last_greens[agent], self._last_cycle[agent],
+                          float(np.clip((t - sc.begin_s) / (sc.end_s - sc.begin_s), 0.0, 1.0)))
+        return self._observe(reading, spec)
+
+    def _trace(self, agent: str, prog: IntersectionProgram, obs: list[np.ndarray],
+               local: np.ndarray, glob: np.ndarray, t0: int) -> dict[str, np.ndarray]:
+        """Per-sampling-step record of one cycle (for batch augmentation / truncated values)."""
+        C, d = self.cycle_s, self.delta_s
+        starts = np.arange(0, C, d)
+        durations = np.minimum(d, C - starts)
+        green_of_phase = {k: i for i, k in enumerate(prog.green_indices)}
+        bounds = np.cumsum([p.duration_s for p in prog.phases])
+        phase_idx = np.searchsorted(bounds, starts, side="right")
+        return {
+            "time_s": (t0 + starts).astype(np.int64),
+            "duration_s": durations.astype(np.int64),
+            "observation": np.stack(obs).astype(np.float32),
+            "phase_index": phase_idx.astype(np.int64),
+            "green": np.array([green_of_phase.get(int(k), -1) for k in phase_idx], np.int64),
+            "reward_local": (-local).astype(np.float32),
+            "reward_global": (-glob).astype(np.float32),
+        }
+
+    def _finish_episode(self) -> None:
+        """Run the remaining seconds to ``end`` under the last plan, close, read the metrics."""
+        sim = self._sim
+        if sim.time_s < self.scenario.end_s:
+            sim.step(self.scenario.end_s)
+        self._final_lanes = self._read_lanes()
+        cfg = sim.config
+        self._close_sim()
+        self._metrics = episode_metrics(cfg.tripinfo_file, self.scenario.begin_s,
+                                        self.scenario.end_s, self.delta_s, cfg.statistics_file)
+        self._done = True
+
+    def _close_sim(self) -> None:
+        sim, self._sim = getattr(self, "_sim", None), None
+        if sim is not None:
+            sim.close()
+
+
+def parallel_env(scenario: str | Scenario = "arterial5", **kwargs) -> CycleSignalEnv:
+    """The parallel env (PettingZoo convention)."""
+    return CycleSignalEnv(scenario, **kwargs)
+
+
+def env(scenario: str | Scenario = "arterial5", **kwargs):
+    """The AEC version, through PettingZoo's own conversion."""
+    return parallel_to_aec(parallel_env(scenario, **kwargs))

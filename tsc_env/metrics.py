@@ -1,0 +1,81 @@
+"""Episode metrics from SUMO's own outputs (tripinfo with unfinished trips, statistics).
+
+The window is [begin, end]: vehicles that depart before ``begin`` (the warm-up) are excluded;
+vehicles still driving at ``end`` are included with their values so far (SUMO's
+``--tripinfo-output.write-unfinished``). Metrics:
+
+- ``waiting_time_s``: mean ``waitingTime`` per vehicle (seconds halted, speed < 0.1 m/s).
+- ``delay_s``: mean delay as RESCO defines it, ``timeLoss + departDelay`` per vehicle.
+- ``travel_time_s``: mean ``duration`` (for unfinished trips: time in the network so far).
+- ``inserted`` / ``arrived``: vehicles departed in the window / of those, arrived by ``end``.
+- ``teleports``: SUMO's teleports over the whole run (a sign of gridlock).
+- ``objective``: the paper's objective over the window, total waiting of the window's vehicles
+  divided by the number of sampling steps (end - begin) / delta_s.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import xml.etree.ElementTree as ET
+from dataclasses import asdict, dataclass
+
+
+@dataclass(frozen=True)
+class EpisodeMetrics:
+    waiting_time_s: float
+    delay_s: float
+    travel_time_s: float
+    inserted: int
+    arrived: int
+    teleports: int
+    objective: float
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+METRIC_NAMES = tuple(EpisodeMetrics.__dataclass_fields__)
+
+
+def _teleports(statistics_file: str | None) -> int:
+    if not statistics_file or not os.path.exists(statistics_file):
+        return 0
+    for _, elem in ET.iterparse(statistics_file):
+        if elem.tag == "teleports":
+            return int(elem.get("total", 0))
+    return 0
+
+
+def episode_metrics(tripinfo_file: str | os.PathLike, begin_s: float, end_s: float,
+                    delta_s: float = 5.0, statistics_file: str | None = None) -> EpisodeMetrics:
+    """Read SUMO's tripinfo (and statistics) and summarize the window [begin_s, end_s]."""
+    waiting = delay = travel = 0.0
+    inserted = arrived = 0
+    for _, elem in ET.iterparse(os.fspath(tripinfo_file)):
+        if elem.tag != "tripinfo":
+            continue
+        depart = float(elem.get("depart", -1))
+        if depart >= begin_s or depart < 0:
+            if depart < 0:  # never entered the network by `end`: RESCO counts end - depart
+                d = end_s - float(elem.get("departDelay", 0) or 0)
+                delay += max(0.0, end_s - d)
+            else:
+                inserted += 1
+                waiting += float(elem.get("waitingTime", 0))
+                delay += float(elem.get("timeLoss", 0)) + float(elem.get("departDelay", 0))
+                travel += float(elem.get("duration", 0))
+                if elem.get("vaporized") in (None, "") and float(elem.get("arrival", -1)) >= 0:
+                    arrived += 1
+        elem.clear()
+    n = max(inserted, 1)
+    steps = (end_s - begin_s) / delta_s
+    return EpisodeMetrics(
+        waiting_time_s=waiting / n,
+        delay_s=delay / n,
+        travel_time_s=travel / n,
+        inserted=inserted,
+        arrived=arrived,
+        teleports=_teleports(statistics_file),
+        objective=waiting / steps if steps > 0 else math.nan,
+    )

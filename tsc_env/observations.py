@@ -1,0 +1,162 @@
+"""Observation functions: what each agent sees of its own intersection at a cycle boundary.
+
+The framework is state-agnostic (paper, section "Proposed Method"): pick a named function or pass
+your own. Every function sees only one agent's :class:`Reading` (its own incoming lanes, its own
+last greens), so observations stay decentralized.
+
+Named functions:
+
+=========== ======================================================================= ===========
+name        per agent vector (in order)                                               size
+=========== ======================================================================= ===========
+``default`` per incoming lane: queue (halting vehicles), vehicles, mean speed / speed  4 L + n + 1
+            limit, mean accumulated waiting (s); then last greens / C; then time
+            fraction of the episode
+``queue``   per incoming lane: queue; then last greens / C; then time fraction         L + n + 1
+=========== ======================================================================= ===========
+
+A custom observation is any callable ``f(reading, spec) -> np.ndarray``; its space is a ``Box``
+of unbounded floats whose shape comes from calling it once on an empty reading. For exact bounds,
+subclass :class:`ObservationFunction` and implement :meth:`~ObservationFunction.space`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from gymnasium import spaces
+
+MAX_SPEED_RATIO = 3.0
+"""Upper bound of the normalized mean speed (vehicles may exceed the limit by their speedFactor)."""
+
+
+@dataclass(frozen=True)
+class AgentSpec:
+    """Static facts of one agent's intersection."""
+
+    tls_id: str
+    incoming_lanes: tuple[str, ...]
+    lane_speed_mps: np.ndarray
+    n_greens: int
+    min_green_s: np.ndarray
+    max_green_s: np.ndarray
+
+
+@dataclass
+class Reading:
+    """One agent's measurements at one instant (arrays are per incoming lane).
+
+    Attributes:
+        queue: halting vehicles (speed < 0.1 m/s).
+        vehicles: vehicles on the lane.
+        mean_speed_mps: SUMO's mean speed (the speed limit on an empty lane).
+        waiting_s: sum of the vehicles' current waiting times, seconds.
+        last_greens_s: the greens of the cycle that just ended (the base plan before the first).
+        cycle_s: the cycle length the greens belong to.
+        time_fraction: (t - begin) / (end - begin), in [0, 1].
+        missing: the agent's sensors are down (see tsc_env.faults).
+    """
+
+    queue: np.ndarray
+    vehicles: np.ndarray
+    mean_speed_mps: np.ndarray
+    waiting_s: np.ndarray
+    last_greens_s: np.ndarray
+    cycle_s: float
+    time_fraction: float
+    missing: bool = False
+
+    @classmethod
+    def empty(cls, spec: AgentSpec) -> Reading:
+        n = len(spec.incoming_lanes)
+        zeros = np.zeros(n, dtype=np.float32)
+        greens = (spec.min_green_s + spec.max_green_s) / 2
+        return cls(zeros, zeros, spec.lane_speed_mps.astype(np.float32), zeros, greens,
+                   float(greens.sum()), 0.0)
+
+
+class ObservationFunction:
+    """Base class: ``space(spec)`` gives the Box, ``__call__(reading, spec)`` the vector."""
+
+    name = "custom"
+
+    def space(self, spec: AgentSpec) -> spaces.Box:
+        shape = np.asarray(self(Reading.empty(spec), spec)).shape
+        return spaces.Box(-np.inf, np.inf, shape=shape, dtype=np.float32)
+
+    def __call__(self, reading: Reading, spec: AgentSpec) -> np.ndarray:
+        raise NotImplementedError
+
+
+def _tail(reading: Reading) -> list[np.ndarray]:
+    greens = np.asarray(reading.last_greens_s, dtype=np.float32) / np.float32(reading.cycle_s)
+    return [greens, np.asarray([reading.time_fraction], dtype=np.float32)]
+
+
+class DefaultObservation(ObservationFunction):
+    """Queue, vehicles, normalized speed and mean waiting per lane; last greens / C; time."""
+
+    name = "default"
+
+    def space(self, spec: AgentSpec) -> spaces.Box:
+        n_lanes = len(spec.incoming_lanes)
+        lane_hi = np.tile(np.array([np.inf, np.inf, MAX_SPEED_RATIO, np.inf], np.float32),
+                          (n_lanes, 1)).T.reshape(-1)
+        high = np.concatenate([lane_hi, np.ones(spec.n_greens + 1, np.float32)])
+        return spaces.Box(np.zeros_like(high), high, dtype=np.float32)
+
+    def __call__(self, reading: Reading, spec: AgentSpec) -> np.ndarray:
+        speed = np.clip(reading.mean_speed_mps / spec.lane_speed_mps, 0.0, MAX_SPEED_RATIO)
+        mean_wait = reading.waiting_s / np.maximum(reading.vehicles, 1.0)
+        lanes = [reading.queue, reading.vehicles, speed, mean_wait]
+        return np.concatenate([np.asarray(x, dtype=np.float32) for x in lanes]
+                              + _tail(reading)).astype(np.float32)
+
+
+class QueueObservation(ObservationFunction):
+    """Queue per lane; last greens / C; time fraction."""
+
+    name = "queue"
+
+    def space(self, spec: AgentSpec) -> spaces.Box:
+        high = np.concatenate([np.full(len(spec.incoming_lanes), np.inf, np.float32),
+                               np.ones(spec.n_greens + 1, np.float32)])
+        return spaces.Box(np.zeros_like(high), high, dtype=np.float32)
+
+    def __call__(self, reading: Reading, spec: AgentSpec) -> np.ndarray:
+        return np.concatenate([np.asarray(reading.queue, np.float32), *_tail(reading)])
+
+
+class CallableObservation(ObservationFunction):
+    """Wraps a user function ``f(reading, spec) -> array``."""
+
+    def __init__(self, fn: Callable[[Reading, AgentSpec], np.ndarray]):
+        self.fn = fn
+        self.name = getattr(fn, "__name__", "custom")
+
+    def __call__(self, reading: Reading, spec: AgentSpec) -> np.ndarray:
+        return np.asarray(self.fn(reading, spec), dtype=np.float32)
+
+
+OBSERVATIONS: dict[str, type[ObservationFunction]] = {
+    "default": DefaultObservation,
+    "queue": QueueObservation,
+}
+
+
+def make_observation(obs: str | ObservationFunction | Callable) -> ObservationFunction:
+    """Resolve the env's ``observation`` argument."""
+    if isinstance(obs, ObservationFunction):
+        return obs
+    if isinstance(obs, str):
+        try:
+            return OBSERVATIONS[obs]()
+        except KeyError:
+            raise ValueError(f"observation={obs!r}; valid names: {sorted(OBSERVATIONS)} "
+                             "or a callable f(reading, spec) -> array") from None
+    if callable(obs):
+        return CallableObservation(obs)
+    raise ValueError(f"observation={obs!r}; expected a name {sorted(OBSERVATIONS)}, an "
+                     "ObservationFunction or a callable")

@@ -1,0 +1,453 @@
+"""Fixed-time signal plans: green durations, fixed transitions, bounds and the shared cycle.
+
+An intersection's program is the net's phase sequence: controllable greens G1..Gn, each followed by
+its fixed transition (yellow, optional all-red). A *plan* gives every green a duration in whole
+seconds within per-phase bounds; the transitions never change. The cycle length of intersection j is
+``C_j = sum_i g_ij + L_j`` where the lost time ``L_j`` is the sum of its transition durations. The
+paper's shared cycle constraint is ``C_j = C`` for all j.
+
+:class:`IntersectionProgram` holds one intersection, :class:`SignalPlan` the network. Both are
+immutable; every change returns a new object, validated at construction, so an infeasible plan can
+never exist. Durations are integer seconds because SUMO runs with ``--step-length 1``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+DEFAULT_MIN_GREEN_S = 5
+"""Default lower bound of every green (seconds); widened to contain the current plan."""
+DEFAULT_MAX_GREEN_S = 120
+"""Default upper bound of every green (seconds); widened to contain the current plan."""
+
+PLAN_FORMAT = "tsc-plan/1"
+
+
+class PlanError(ValueError):
+    """A plan that violates its bounds, its cycle or its structure."""
+
+
+def is_green_state(state: str) -> bool:
+    """A controllable green: some movement has right of way (G/g) and nothing shows yellow."""
+    return ("G" in state or "g" in state) and "y" not in state.lower()
+
+
+@dataclass(frozen=True)
+class Phase:
+    """One phase of a SUMO program: its signal state string and its duration in seconds."""
+
+    state: str
+    duration_s: int
+
+
+@dataclass(frozen=True)
+class IntersectionProgram:
+    """The program of one signalized intersection with the green durations of one plan.
+
+    Attributes:
+        tls_id: SUMO traffic-light id (the agent's name in the environment).
+        phases: the whole phase sequence in SUMO order, starting with green 1; green phases carry
+            this plan's durations, transition phases their fixed durations.
+        green_indices: positions in ``phases`` of the controllable greens, in cycle order.
+        min_green_s / max_green_s: per-green bounds in seconds (same order as the greens).
+    """
+
+    tls_id: str
+    phases: tuple[Phase, ...]
+    green_indices: tuple[int, ...]
+    min_green_s: tuple[int, ...]
+    max_green_s: tuple[int, ...]
+
+    def __post_init__(self) -> None:
+        n = len(self.green_indices)
+        where = f"intersection {self.tls_id!r}"
+        if n == 0:
+            raise PlanError(f"{where}: the program has no green phase")
+        if len(self.min_green_s) != n or len(self.max_green_s) != n:
+            raise PlanError(
+                f"{where}: {n} greens but {len(self.min_green_s)} min and "
+                f"{len(self.max_green_s)} max bounds"
+            )
+        if sorted(set(self.green_indices)) != list(self.green_indices) or not all(
+            0 <= i < len(self.phases) for i in self.green_indices
+        ):
+            raise PlanError(f"{where}: green indices {self.green_indices} must be increasing "
+                            f"positions in a program of {len(self.phases)} phases")
+        if self.green_indices[0] != 0:
+            raise PlanError(f"{where}: the program must start with a green phase")
+        for k, p in enumerate(self.phases):
+            if int(p.duration_s) != p.duration_s or p.duration_s < (1 if k in self.green_indices
+                                                                       else 0):
+                raise PlanError(f"{where}: phase {k} has duration {p.duration_s!r}; durations are "
+                                "whole seconds, greens at least 1 s")
+        for i, (lo, hi, g) in enumerate(zip(self.min_green_s, self.max_green_s, self.greens_s)):
+            if not 1 <= lo <= hi:
+                raise PlanError(f"{where}: green {i} bounds [{lo}, {hi}] s must satisfy "
+                                "1 <= min <= max")
+            if not lo <= g <= hi:
+                raise PlanError(f"{where}: green {i} lasts {g} s, outside its bounds "
+                                f"[{lo}, {hi}] s")
+
+    # -- derived quantities ------------------------------------------------------------------
+    @property
+    def n_greens(self) -> int:
+        """Number of controllable green phases."""
+        return len(self.green_indices)
+
+    @property
+    def greens_s(self) -> tuple[int, ...]:
+        """Green durations of this plan, seconds, in cycle order."""
+        return tuple(self.phases[i].duration_s for i in self.green_indices)
+
+    @property
+    def lost_time_s(self) -> int:
+        """Sum of the fixed transition durations (yellow, all-red), seconds."""
+        greens = set(self.green_indices)
+        return sum(p.duration_s for k, p in enumerate(self.phases) if k not in greens)
+
+    @property
+    def cycle_s(self) -> int:
+        """Cycle length: greens plus lost time, seconds."""
+        return sum(self.greens_s) + self.lost_time_s
+
+    @property
+    def cycle_range_s(self) -> tuple[int, int]:
+        """The cycle lengths this intersection can run within its green bounds, seconds."""
+        return (sum(self.min_green_s) + self.lost_time_s, sum(self.max_green_s) + self.lost_time_s)
+
+    def transitions_after(self, green: int) -> tuple[Phase, ...]:
+        """The fixed transition phases that follow green number ``green``."""
+        start = self.green_indices[green] + 1
+        stop = (self.green_indices[green + 1] if green + 1 < self.n_greens else len(self.phases))
+        return self.phases[start:stop]
+
+    # -- changing greens ---------------------------------------------------------------------
+    def with_greens(self, greens_s: Sequence[float]) -> IntersectionProgram:
+        """The same program with new green durations (whole seconds, within bounds)."""
+        greens = np.asarray(greens_s, dtype=float).reshape(-1)
+        if greens.shape != (self.n_greens,):
+            raise PlanError(f"intersection {self.tls_id!r}: expected {self.n_greens} greens, "
+                            f"got {greens.size}")
+        if not np.all(np.isfinite(greens)) or not np.all(greens == np.round(greens)):
+            raise PlanError(f"intersection {self.tls_id!r}: greens {greens.tolist()} must be "
+                            "whole seconds")
+        phases = list(self.phases)
+        for idx, g in zip(self.green_indices, greens):
+            phases[idx] = Phase(phases[idx].state, int(g))
+        return replace(self, phases=tuple(phases))
+
+    def project(self, greens_s: Sequence[float], cycle_s: int | None = None) -> np.ndarray:
+        """Closest feasible integer greens to a request, for the given cycle length.
+
+        The Euclidean projection onto ``{sum g = cycle_s - L, min <= g <= max}`` (a capped simplex,
+        solved by bisection on the common shift), then rounded to whole seconds by largest
+        remainder so that the sum and the bounds still hold exactly. Without ``cycle_s`` the
+        greens are only clipped to their bounds and rounded (each intersection its own cycle).
+        """
+        x = np.asarray(greens_s, dtype=float).reshape(-1)
+        lo = np.asarray(self.min_green_s, dtype=float)
+        hi = np.asarray(self.max_green_s, dtype=float)
+        if x.shape != lo.shape:
+            raise PlanError(f"intersection {self.tls_id!r}: expected {self.n_greens} greens, "
+                            f"got {x.size}")
+        if not np.all(np.isfinite(x)):
+            raise PlanError(f"intersection {self.tls_id!r}: greens must be finite, got "
+                            f"{x.tolist()}")
+        if cycle_s is None:
+            return np.clip(np.round(x), lo, hi)
+        total = cycle_s - self.lost_time_s
+        lo_c, hi_c = self.cycle_range_s
+        if not lo_c <= cycle_s <= hi_c:
+            raise PlanError(f"intersection {self.tls_id!r}: cycle {cycle_s} s is infeasible; its "
+                            f"greens allow cycles in [{lo_c}, {hi_c}] s")
+        return round_preserving_sum(project_capped_simplex(x, lo, hi, float(total)), lo, hi)
+
+    # -- serialization -----------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        return {
+            "tls_id": self.tls_id,
+            "phases": [{"state": p.state, "duration_s": p.duration_s} for p in self.phases],
+            "green_indices": list(self.green_indices),
+            "min_green_s": list(self.min_green_s),
+            "max_green_s": list(self.max_green_s),
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping) -> IntersectionProgram:
+        where = f"intersection {data.get('tls_id', '?')!r}"
+        try:
+            return cls(
+                tls_id=str(data["tls_id"]),
+                phases=tuple(Phase(str(p["state"]), _whole(p["duration_s"], f"{where} phase"))
+                             for p in data["phases"]),
+                green_indices=tuple(int(i) for i in data["green_indices"]),
+                min_green_s=tuple(_whole(v, f"{where} min_green_s") for v in data["min_green_s"]),
+                max_green_s=tuple(_whole(v, f"{where} max_green_s") for v in data["max_green_s"]),
+            )
+        except KeyError as err:
+            raise PlanError(f"{where}: missing field {err.args[0]!r}") from None
+        except (TypeError, AttributeError) as err:
+            raise PlanError(f"{where}: malformed program ({err})") from None
+
+
+def _whole(value: object, what: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value):
+        raise PlanError(f"{what}: {value!r} is not a whole number of seconds")
+    return int(value)
+
+
+def project_capped_simplex(x: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                           total: float) -> np.ndarray:
+    """Euclidean projection of ``x`` onto ``{sum y = total, lo <= y <= hi}``.
+
+    The solution is ``clip(x - tau, lo, hi)`` for the unique shift ``tau`` that meets the sum; the
+    sum is monotone in ``tau``, so bisection finds it to machine precision.
+    """
+    if not lo.sum() - 1e-9 <= total <= hi.sum() + 1e-9:
+        raise PlanError(f"sum {total} outside [{lo.sum()}, {hi.sum()}]")
+    left, right = float(np.min(x - hi)), float(np.max(x - lo))
+    for _ in range(200):
+        tau = 0.5 * (left + right)
+        if np.clip(x - tau, lo, hi).sum() > total:
+            left = tau
+        else:
+            right = tau
+        if right - left < 1e-12:
+            break
+    return np.clip(x - 0.5 * (left + right), lo, hi)
+
+
+def round_preserving_sum(y: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Round to integers keeping the (integer) sum and integer bounds: largest remainder."""
+    target = round(float(y.sum()))
+    base = np.clip(np.floor(y + 1e-9), lo, hi)
+    short = target - int(base.sum())
+    order = np.argsort(-(y - base), kind="stable")
+    for i in order:
+        if short <= 0:
+            break
+        if base[i] < hi[i]:
+            base[i] += 1
+            short -= 1
+    for i in order[::-1]:  # only for float noise that pushed the floor above the target
+        if short >= 0:
+            break
+        if base[i] > lo[i]:
+            base[i] -= 1
+            short += 1
+    return base
+
+
+@dataclass(frozen=True)
+class SignalPlan:
+    """A fixed-time plan for a whole network: one :class:`IntersectionProgram` per signal.
+
+    Build it from a net (:meth:`from_net`, the *current plan*), from JSON (:meth:`from_json`,
+    :meth:`load`) or from a flat vector of greens (:meth:`with_vector`); export it as JSON
+    (:meth:`save`) or as a SUMO additional file (:meth:`write_sumo_additional`).
+    """
+
+    programs: tuple[IntersectionProgram, ...]
+    metadata: Mapping[str, object] = field(default_factory=dict, compare=False)
+
+    def __post_init__(self) -> None:
+        ids = [p.tls_id for p in self.programs]
+        if not ids:
+            raise PlanError("a plan needs at least one intersection")
+        if len(set(ids)) != len(ids):
+            raise PlanError(f"duplicate intersection ids in plan: {ids}")
+
+    # -- construction ------------------------------------------------------------------------
+    @classmethod
+    def from_net(cls, net_file: str | os.PathLike, **kwargs) -> SignalPlan:
+        """The current plan: the net's static programs (see :func:`tsc_env.network.read_programs`
+        for the keyword arguments: which lights, green-phase overrides, bounds)."""
+        from tsc_env.network import read_programs
+
+        return cls(tuple(read_programs(net_file, **kwargs)), {"source": str(net_file)})
+
+    @classmethod
+    def from_dict(cls, data: Mapping) -> SignalPlan:
+        if not isinstance(data, Mapping):
+            raise PlanError(f"a plan must be a JSON object, got {type(data).__name__}")
+        if data.get("format") != PLAN_FORMAT:
+            raise PlanError(f"field 'format' is {data.get('format')!r}; expected {PLAN_FORMAT!r}")
+        progs = data.get("intersections")
+        if not isinstance(progs, list):
+            raise PlanError("field 'intersections' must be a list of programs")
+        return cls(tuple(IntersectionProgram.from_dict(p) for p in progs),
+                   dict(data.get("metadata", {})))
+
+    @classmethod
+    def from_json(cls, text: str) -> SignalPlan:
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as err:
+            raise PlanError(f"plan JSON is malformed: {err}") from None
+        return cls.from_dict(data)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> SignalPlan:
+        return cls.from_json(Path(path).read_text())
+
+    # -- views -------------------------------------------------------------------------------
+    @property
+    def tls_ids(self) -> tuple[str, ...]:
+        return tuple(p.tls_id for p in self.programs)
+
+    def __getitem__(self, tls_id: str) -> IntersectionProgram:
+        for p in self.programs:
+            if p.tls_id == tls_id:
+                return p
+        raise KeyError(f"no intersection {tls_id!r} in plan; known: {list(self.tls_ids)}")
+
+    def __iter__(self):
+        return iter(self.programs)
+
+    def __len__(self) -> int:
+        return len(self.programs)
+
+    @property
+    def greens(self) -> dict[str, tuple[int, ...]]:
+        """Green durations per intersection, seconds."""
+        return {p.tls_id: p.greens_s for p in self.programs}
+
+    @property
+    def cycles_s(self) -> dict[str, int]:
+        return {p.tls_id: p.cycle_s for p in self.programs}
+
+    @property
+    def shared_cycle_s(self) -> int | None:
+        """The common cycle length if every intersection runs the same one, else ``None``."""
+        cycles = set(self.cycles_s.values())
+        return cycles.pop() if len(cycles) == 1 else None
+
+    @property
+    def shared_cycle_range_s(self) -> tuple[int, int]:
+        """Cycle lengths that every intersection can run (empty if lo > hi)."""
+        ranges = [p.cycle_range_s for p in self.programs]
+        return max(r[0] for r in ranges), min(r[1] for r in ranges)
+
+    @property
+    def n_greens(self) -> tuple[int, ...]:
+        return tuple(p.n_greens for p in self.programs)
+
+    # -- vectors (NES) -----------------------------------------------------------------------
+    def to_vector(self) -> np.ndarray:
+        """theta: all greens of all intersections, concatenated in plan order (seconds)."""
+        return np.concatenate([np.asarray(p.greens_s, dtype=float) for p in self.programs])
+
+    def bounds_vector(self) -> tuple[np.ndarray, np.ndarray]:
+        lo = np.concatenate([np.asarray(p.min_green_s, dtype=float) for p in self.programs])
+        hi = np.concatenate([np.asarray(p.max_green_s, dtype=float) for p in self.programs])
+        return lo, hi
+
+    def split_vector(self, theta: Sequence[float]) -> dict[str, np.ndarray]:
+        """Cut a flat vector into per-intersection green vectors."""
+        theta = np.asarray(theta, dtype=float).reshape(-1)
+        total = sum(self.n_greens)
+        if theta.size != total:
+            raise PlanError(f"plan vector has {theta.size} entries; this plan has {total} greens "
+                            f"({dict(zip(self.tls_ids, self.n_greens))})")
+        out, k = {}, 0
+        for p in self.programs:
+            out[p.tls_id] = theta[k:k + p.n_greens]
+            k += p.n_greens
+        return out
+
+    def with_vector(self, theta: Sequence[float], cycle_s: int | None = None) -> SignalPlan:
+        """A plan from a flat vector of greens, projected onto ``cycle_s`` when given.
+
+        Without ``cycle_s`` the entries must already be whole seconds within bounds.
+        """
+        parts = self.split_vector(theta)
+        if cycle_s is None:
+            return self.with_greens(parts)
+        return self.with_greens({k: self[k].project(v, cycle_s) for k, v in parts.items()})
+
+    def with_greens(self, greens: Mapping[str, Sequence[float]]) -> SignalPlan:
+        """A plan with some intersections' greens replaced (validated)."""
+        unknown = set(greens) - set(self.tls_ids)
+        if unknown:
+            raise PlanError(f"unknown intersections {sorted(unknown)}; known: {list(self.tls_ids)}")
+        return replace(self, programs=tuple(
+            p.with_greens(greens[p.tls_id]) if p.tls_id in greens else p for p in self.programs))
+
+    def project(self, cycle_s: int | None = None) -> SignalPlan:
+        """This plan moved onto one shared cycle (default: the plan's own, if shared).
+
+        Each intersection's greens are projected onto its own feasible set for ``cycle_s``; the
+        rule networks with different cycles use to enter shared-cycle mode.
+        """
+        if cycle_s is None:
+            cycle_s = self.shared_cycle_s
+            if cycle_s is None:
+                raise PlanError(f"the plan's cycles differ ({self.cycles_s}); give cycle_s")
+        return self.with_greens({p.tls_id: p.project(p.greens_s, cycle_s) for p in self.programs})
+
+    # -- export ------------------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        return {"format": PLAN_FORMAT, "metadata": dict(self.metadata),
+                "intersections": [p.to_dict() for p in self.programs]}
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=2)
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write the plan as JSON, atomically."""
+        return atomic_write_text(path, self.to_json() + "\n")
+
+    def to_sumo_additional(self, program_id: str = "tsc", align_to_s: int = 0) -> str:
+        """The plan as a SUMO additional file with one static ``<tlLogic>`` per intersection.
+
+        ``align_to_s``: a simulation time at which every intersection starts green 1 (the env's
+        first decision, the scenario's begin); SUMO runs static programs as if they started at
+        time ``offset``, so the offset is ``align_to_s mod C_j``.
+        """
+        lines = ["<?xml version=\"1.0\" encoding=\"UTF-8\"?>",
+                 "<!-- Fixed-time signal plan written by tsc. Load with: sumo -a FILE -->",
+                 "<additional>"]
+        for p in self.programs:
+            offset = align_to_s % p.cycle_s
+            lines.append(f"    <tlLogic id={quoteattr(p.tls_id)} programID={quoteattr(program_id)}"
+                         f" type=\"static\" offset=\"{offset}\">")
+            for k, ph in enumerate(p.phases):
+                tag = f"green {p.green_indices.index(k) + 1}" if k in p.green_indices else None
+                comment = f" <!-- {tag} -->" if tag else ""
+                lines.append(f"        <phase duration=\"{ph.duration_s}\" "
+                             f"state={quoteattr(ph.state)}/>{comment}")
+            lines.append("    </tlLogic>")
+        lines.append("</additional>")
+        return "\n".join(lines) + "\n"
+
+    def write_sumo_additional(self, path: str | os.PathLike, program_id: str = "tsc",
+                              align_to_s: int = 0) -> Path:
+        """Write :meth:`to_sumo_additional` to ``path`` atomically."""
+        return atomic_write_text(path, self.to_sumo_additional(program_id, align_to_s))
+
+
+def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
+    """Write a file so that readers see the old or the new content, never a partial one."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+

@@ -1,0 +1,270 @@
+"""One SUMO run: start, install cycle plans, step, read lanes, close. Nothing RL-specific.
+
+libsumo (the default backend) runs SUMO inside this process and allows exactly one simulation per
+process: a second ``start`` would silently replace the first. :class:`Simulation` therefore keeps a
+process-wide record of the live libsumo run and refuses to start another one while it is open.
+Parallel work uses worker processes (or Ray actors), one simulation each. The ``traci`` backend
+(a SUMO subprocess over a socket) allows several per process at roughly ten times the per-call
+cost; it is selectable as a fallback.
+
+Installing a plan (measured on SUMO 1.28, see DESIGN.md section 3): at the cycle boundary a new
+``trafficlight.Logic`` with a *new* program id (two ids alternate) keeps the net's phase order,
+states and transitions with the new green durations; ``setProgramLogic`` activates it at once and
+``setPhase(tls, 0)`` restarts green 1's timer now. Called when ``time == T`` (before the step that
+simulates second T), vehicles see exactly what a plain SUMO run of the same program would show.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import sys
+import tempfile
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import traci.constants as tc
+
+from tsc_env.plan import IntersectionProgram
+
+_LIVE_LIBSUMO: Simulation | None = None
+"""The libsumo simulation that is open in this process, if any."""
+
+
+class SumoError(RuntimeError):
+    """SUMO failed; the message carries SUMO's own words."""
+
+
+def sumo_home() -> str:
+    """SUMO's install directory (from the pip package), exported as SUMO_HOME when unset."""
+    home = os.environ.get("SUMO_HOME")
+    if not home or not os.path.isdir(home):
+        import sumo
+
+        home = sumo.SUMO_HOME
+        os.environ["SUMO_HOME"] = home
+    return home
+
+
+def sumo_binary(name: str = "sumo") -> str:
+    """Path of a SUMO executable (``sumo``, ``netconvert``, ``netgenerate``)."""
+    path = Path(sumo_home()) / "bin" / name
+    if path.exists():
+        return str(path)
+    found = shutil.which(name)
+    if not found:
+        raise FileNotFoundError(f"SUMO binary {name!r} not found under {sumo_home()}/bin")
+    return found
+
+
+@dataclass(frozen=True)
+class SimulationConfig:
+    """What one SUMO run needs. Times are simulation seconds."""
+
+    net_file: str
+    route_files: tuple[str, ...]
+    begin_s: int
+    end_s: int
+    seed: int = 0
+    additional_files: tuple[str, ...] = ()
+    tripinfo_file: str | None = None
+    statistics_file: str | None = None
+    time_to_teleport_s: int = 300
+    extra_args: tuple[str, ...] = ()
+    backend: str = "libsumo"
+
+    def command(self, binary: str = "sumo") -> list[str]:
+        """The SUMO command line; plain ``sumo`` with it runs the same simulation."""
+        cmd = [binary, "-n", self.net_file, "--begin", str(self.begin_s), "--end", str(self.end_s),
+               "--step-length", "1", "--seed", str(self.seed),
+               "--time-to-teleport", str(self.time_to_teleport_s),
+               "--no-step-log", "true", "--duration-log.disable", "true"]
+        if self.route_files:
+            cmd += ["-r", ",".join(self.route_files)]
+        if self.additional_files:
+            cmd += ["-a", ",".join(self.additional_files)]
+        if self.tripinfo_file:
+            cmd += ["--tripinfo-output", self.tripinfo_file,
+                    "--tripinfo-output.write-unfinished", "true"]
+        if self.statistics_file:
+            cmd += ["--statistic-output", self.statistics_file]
+        return cmd + list(self.extra_args)
+
+
+@contextlib.contextmanager
+def _capture_stderr() -> Iterator[list[str]]:
+    """Capture what SUMO's C++ code writes to fd 2 (its error messages) and pass it on."""
+    captured: list[str] = []
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield captured
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            text = tmp.read().decode(errors="replace")
+            captured.append(text)
+            if text.strip():
+                sys.stderr.write(text)
+
+
+@dataclass
+class Simulation:
+    """A live SUMO run (libsumo or traci) with the few operations the environment needs."""
+
+    config: SimulationConfig
+    _conn: object = field(default=None, init=False, repr=False)
+    _program_flip: dict[str, int] = field(default_factory=dict, init=False, repr=False)
+
+    # -- lifecycle ---------------------------------------------------------------------------
+    def start(self) -> Simulation:
+        global _LIVE_LIBSUMO
+        cfg = self.config
+        for f in (cfg.net_file, *cfg.route_files, *cfg.additional_files):
+            if not os.path.exists(f):
+                raise FileNotFoundError(f"SUMO input file not found: {f}")
+        sumo_home()
+        cmd = cfg.command(sumo_binary("sumo"))
+        if cfg.backend == "libsumo":
+            if _LIVE_LIBSUMO is not None and _LIVE_LIBSUMO is not self:
+                raise RuntimeError(
+                    "libsumo runs one simulation per process and another one is open here "
+                    f"({_LIVE_LIBSUMO.config.net_file}); close it first, use worker processes, "
+                    "or pass backend='traci'")
+            import libsumo
+
+            with _capture_stderr() as err:
+                try:
+                    libsumo.start(cmd)
+                except Exception as exc:
+                    self._conn = None
+                    raise SumoError(self._message(exc, err)) from None
+            self._conn = libsumo
+            _LIVE_LIBSUMO = self
+        elif cfg.backend == "traci":
+            import traci
+
+            label = f"tsc-{id(self)}"
+            try:
+                traci.start(cmd, label=label, stdout=open(os.devnull, "w"))  # noqa: SIM115
+            except Exception as exc:
+                raise SumoError(f"SUMO failed to start: {exc}") from None
+            self._conn = traci.getConnection(label)
+        else:
+            raise ValueError(f"backend={cfg.backend!r}; valid: 'libsumo', 'traci'")
+        self._program_flip = {}
+        return self
+
+    @staticmethod
+    def _message(exc: BaseException, captured: Sequence[str] = ()) -> str:
+        lines = [ln.strip() for text in captured for ln in text.splitlines()
+                 if ln.strip().startswith(("Error", "Quitting"))]
+        own = str(exc)
+        return "; ".join([*lines, own] if own and own != "Process Error" else lines) or repr(exc)
+
+    @property
+    def is_open(self) -> bool:
+        return self._conn is not None
+
+    def close(self) -> None:
+        """End the run; SUMO writes and closes its output files (tripinfo, statistics)."""
+        global _LIVE_LIBSUMO
+        conn, self._conn = self._conn, None
+        if conn is None:
+            return
+        try:
+            conn.close()
+        except Exception as exc:  # the run is gone either way; say why
+            raise SumoError(f"SUMO failed while closing: {exc}") from None
+        finally:
+            if _LIVE_LIBSUMO is self:
+                _LIVE_LIBSUMO = None
+
+    def __enter__(self) -> Simulation:
+        return self.start() if not self.is_open else self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    @property
+    def conn(self):
+        if self._conn is None:
+            raise RuntimeError("the simulation is not running; call start() first")
+        return self._conn
+
+    # -- stepping ----------------------------------------------------------------------------
+    @property
+    def time_s(self) -> int:
+        """Current simulation time: the next second to be simulated."""
+        return round(self.conn.simulation.getTime())
+
+    def step(self, until_s: int | None = None) -> None:
+        """Simulate one second (or up to ``until_s``); SUMO errors become :class:`SumoError`."""
+        try:
+            self.conn.simulationStep(0 if until_s is None else until_s)
+        except Exception as exc:
+            self._fail(exc, "during a simulation step")
+
+    def _fail(self, exc: BaseException, what: str) -> None:
+        msg = str(exc) or repr(exc)
+        with contextlib.suppress(Exception):
+            self.close()
+        raise SumoError(f"SUMO failed {what} at t={self._last_time()}: {msg}") from None
+
+    def _last_time(self) -> str:
+        try:
+            return f"{self.conn.simulation.getTime():.0f} s"
+        except Exception:
+            return "?"
+
+    # -- signals -----------------------------------------------------------------------------
+    def install_cycle(self, program: IntersectionProgram) -> None:
+        """Start ``program`` at green 1 now; call exactly at the cycle boundary."""
+        tl = self.conn.trafficlight
+        flip = self._program_flip.get(program.tls_id, 0)
+        self._program_flip[program.tls_id] = 1 - flip
+        phases = [tl.Phase(float(p.duration_s), p.state) for p in program.phases]
+        logic = tl.Logic(f"tsc-{flip}", 0, 0, phases)
+        try:
+            tl.setProgramLogic(program.tls_id, logic)
+            tl.setPhase(program.tls_id, 0)
+        except Exception as exc:
+            self._fail(exc, f"installing the plan of intersection {program.tls_id!r}")
+
+    def signal_state(self, tls_id: str) -> str:
+        return self.conn.trafficlight.getRedYellowGreenState(tls_id)
+
+    def phase_index(self, tls_id: str) -> int:
+        return self.conn.trafficlight.getPhase(tls_id)
+
+    # -- reading the network -----------------------------------------------------------------
+    def subscribe_lanes(self, lane_ids: Sequence[str], variables: Sequence[int]) -> None:
+        for lane in lane_ids:
+            self.conn.lane.subscribe(lane, list(variables))
+
+    def subscribe_edges(self, edge_ids: Sequence[str], variables: Sequence[int]) -> None:
+        for edge in edge_ids:
+            self.conn.edge.subscribe(edge, list(variables))
+
+    def lane_results(self) -> dict[str, dict[int, float]]:
+        """All lane subscription results of the last step, in one call."""
+        return self.conn.lane.getAllSubscriptionResults()
+
+    def edge_results(self) -> dict[str, dict[int, float]]:
+        return self.conn.edge.getAllSubscriptionResults()
+
+    def edge_ids(self) -> list[str]:
+        return list(self.conn.edge.getIDList())
+
+
+LANE_QUEUE = tc.LAST_STEP_VEHICLE_HALTING_NUMBER
+"""Vehicles with speed < 0.1 m/s on the lane (SUMO's halting definition)."""
+LANE_VEHICLES = tc.LAST_STEP_VEHICLE_NUMBER
+LANE_MEAN_SPEED = tc.LAST_STEP_MEAN_SPEED
+LANE_WAITING = tc.VAR_WAITING_TIME
+"""Sum of the current waiting times of the lane's vehicles (seconds)."""
