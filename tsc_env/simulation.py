@@ -8,8 +8,9 @@ Parallel work uses worker processes (or Ray actors), one simulation each. The ``
 cost; it is selectable as a fallback.
 
 Installing a plan (measured on SUMO 1.28, see DESIGN.md section 3): at the cycle boundary a new
-``trafficlight.Logic`` with a *new* program id (two ids alternate) keeps the net's phase order,
-states and transitions with the new green durations; ``setProgramLogic`` activates it at once and
+``trafficlight.Logic`` with the program id that is *not* running (two ids alternate) keeps the net's
+phase order, states and transitions with the new green durations; ``setProgramLogic`` stores it,
+``setProgram`` switches to it (re-storing an id that is not active does not activate it) and
 ``setPhase(tls, 0)`` restarts green 1's timer now. Called when ``time == T`` (before the step that
 simulates second T), vehicles see exactly what a plain SUMO run of the same program would show.
 """
@@ -232,6 +233,7 @@ class Simulation:
         logic = tl.Logic(f"tsc-{flip}", 0, 0, phases)
         try:
             tl.setProgramLogic(program.tls_id, logic)
+            tl.setProgram(program.tls_id, logic.programID)
             tl.setPhase(program.tls_id, 0)
         except Exception as exc:
             self._fail(exc, f"installing the plan of intersection {program.tls_id!r}")
