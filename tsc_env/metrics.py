@@ -5,9 +5,13 @@ vehicles still driving at ``end`` are included with their values so far (SUMO's
 ``--tripinfo-output.write-unfinished``). Metrics:
 
 - ``waiting_time_s``: mean ``waitingTime`` per vehicle (seconds halted, speed < 0.1 m/s).
-- ``delay_s``: mean delay as RESCO defines it, ``timeLoss + departDelay`` per vehicle.
+- ``delay_s``: mean delay as RESCO defines it, ``timeLoss + departDelay`` per vehicle, and for
+  vehicles that never entered by ``end`` (SUMO's ``--tripinfo-output.write-undeparted``) the time
+  they waited to enter, ``end - depart``; averaged over inserted and undeparted vehicles.
 - ``travel_time_s``: mean ``duration`` (for unfinished trips: time in the network so far).
 - ``inserted`` / ``arrived``: vehicles departed in the window / of those, arrived by ``end``.
+- ``undeparted``: vehicles due in the window still waiting to enter at ``end`` (the insertion
+  backlog; they carry no ``waitingTime``, so compare plans on ``delay_s`` too when it is large).
 - ``teleports``: SUMO's teleports over the whole run (a sign of gridlock).
 - ``objective``: the paper's objective over the window, total waiting of the window's vehicles
   divided by the number of sampling steps (end - begin) / delta_s.
@@ -28,6 +32,7 @@ class EpisodeMetrics:
     travel_time_s: float
     inserted: int
     arrived: int
+    undeparted: int
     teleports: int
     objective: float
 
@@ -51,31 +56,33 @@ def episode_metrics(tripinfo_file: str | os.PathLike, begin_s: float, end_s: flo
                     delta_s: float = 5.0, statistics_file: str | None = None) -> EpisodeMetrics:
     """Read SUMO's tripinfo (and statistics) and summarize the window [begin_s, end_s]."""
     waiting = delay = travel = 0.0
-    inserted = arrived = 0
+    inserted = arrived = undeparted = 0
     for _, elem in ET.iterparse(os.fspath(tripinfo_file)):
         if elem.tag != "tripinfo":
             continue
         depart = float(elem.get("depart", -1))
-        if depart >= begin_s or depart < 0:
-            if depart < 0:  # never entered the network by `end`: RESCO counts end - depart
-                d = end_s - float(elem.get("departDelay", 0) or 0)
-                delay += max(0.0, end_s - d)
-            else:
-                inserted += 1
-                waiting += float(elem.get("waitingTime", 0))
-                delay += float(elem.get("timeLoss", 0)) + float(elem.get("departDelay", 0))
-                travel += float(elem.get("duration", 0))
-                if elem.get("vaporized") in (None, "") and float(elem.get("arrival", -1)) >= 0:
-                    arrived += 1
+        depart_delay = float(elem.get("departDelay", 0) or 0)
+        if depart < 0:  # never entered by `end` (write-undeparted): departDelay = end - depart
+            if end_s - depart_delay >= begin_s:
+                undeparted += 1
+                delay += depart_delay
+        elif depart >= begin_s:
+            inserted += 1
+            waiting += float(elem.get("waitingTime", 0))
+            delay += float(elem.get("timeLoss", 0)) + depart_delay
+            travel += float(elem.get("duration", 0))
+            if float(elem.get("arrival", -1)) >= 0:
+                arrived += 1
         elem.clear()
     n = max(inserted, 1)
     steps = (end_s - begin_s) / delta_s
     return EpisodeMetrics(
         waiting_time_s=waiting / n,
-        delay_s=delay / n,
+        delay_s=delay / max(inserted + undeparted, 1),
         travel_time_s=travel / n,
         inserted=inserted,
         arrived=arrived,
+        undeparted=undeparted,
         teleports=_teleports(statistics_file),
         objective=waiting / steps if steps > 0 else math.nan,
     )

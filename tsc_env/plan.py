@@ -84,14 +84,13 @@ class IntersectionProgram:
         if self.green_indices[0] != 0:
             raise PlanError(f"{where}: the program must start with a green phase")
         for k, p in enumerate(self.phases):
-            if int(p.duration_s) != p.duration_s or p.duration_s < (1 if k in self.green_indices
-                                                                       else 0):
+            if not _is_whole(p.duration_s) or p.duration_s < (1 if k in self.green_indices else 0):
                 raise PlanError(f"{where}: phase {k} has duration {p.duration_s!r}; durations are "
                                 "whole seconds, greens at least 1 s")
         for i, (lo, hi, g) in enumerate(zip(self.min_green_s, self.max_green_s, self.greens_s)):
-            if not 1 <= lo <= hi:
-                raise PlanError(f"{where}: green {i} bounds [{lo}, {hi}] s must satisfy "
-                                "1 <= min <= max")
+            if not (_is_whole(lo) and _is_whole(hi)) or not 1 <= lo <= hi:
+                raise PlanError(f"{where}: green {i} bounds [{lo}, {hi}] s must be whole seconds "
+                                "with 1 <= min <= max")
             if not lo <= g <= hi:
                 raise PlanError(f"{where}: green {i} lasts {g} s, outside its bounds "
                                 f"[{lo}, {hi}] s")
@@ -163,6 +162,9 @@ class IntersectionProgram:
                             f"{x.tolist()}")
         if cycle_s is None:
             return np.clip(np.round(x), lo, hi)
+        if not _is_whole(cycle_s):
+            raise PlanError(f"intersection {self.tls_id!r}: cycle_s={cycle_s!r} must be a whole "
+                            "number of seconds")
         total = cycle_s - self.lost_time_s
         lo_c, hi_c = self.cycle_range_s
         if not lo_c <= cycle_s <= hi_c:
@@ -182,13 +184,17 @@ class IntersectionProgram:
 
     @classmethod
     def from_dict(cls, data: Mapping) -> IntersectionProgram:
+        if not isinstance(data, Mapping):
+            raise PlanError(f"each entry of 'intersections' must be an object, got {data!r}")
         where = f"intersection {data.get('tls_id', '?')!r}"
         try:
             return cls(
                 tls_id=str(data["tls_id"]),
-                phases=tuple(Phase(str(p["state"]), _whole(p["duration_s"], f"{where} phase"))
-                             for p in data["phases"]),
-                green_indices=tuple(int(i) for i in data["green_indices"]),
+                phases=tuple(Phase(str(p["state"]),
+                                   _whole(p["duration_s"], f"{where} phase {k} duration_s"))
+                             for k, p in enumerate(data["phases"])),
+                green_indices=tuple(_whole(i, f"{where} green_indices")
+                                    for i in data["green_indices"]),
                 min_green_s=tuple(_whole(v, f"{where} min_green_s") for v in data["min_green_s"]),
                 max_green_s=tuple(_whole(v, f"{where} max_green_s") for v in data["max_green_s"]),
             )
@@ -198,9 +204,16 @@ class IntersectionProgram:
             raise PlanError(f"{where}: malformed program ({err})") from None
 
 
+def _is_whole(value: object) -> bool:
+    """An int, or a finite float without fraction (never a bool)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        return False
+    return bool(np.isfinite(value)) and float(value) == int(value)
+
+
 def _whole(value: object, what: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value):
-        raise PlanError(f"{what}: {value!r} is not a whole number of seconds")
+    if not _is_whole(value):
+        raise PlanError(f"{what}: {value!r} is not a whole number")
     return int(value)
 
 
@@ -283,8 +296,10 @@ class SignalPlan:
         progs = data.get("intersections")
         if not isinstance(progs, list):
             raise PlanError("field 'intersections' must be a list of programs")
-        return cls(tuple(IntersectionProgram.from_dict(p) for p in progs),
-                   dict(data.get("metadata", {})))
+        metadata = data.get("metadata", {})
+        if not isinstance(metadata, Mapping):
+            raise PlanError(f"field 'metadata' must be an object, got {metadata!r}")
+        return cls(tuple(IntersectionProgram.from_dict(p) for p in progs), dict(metadata))
 
     @classmethod
     def from_json(cls, text: str) -> SignalPlan:

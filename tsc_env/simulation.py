@@ -88,7 +88,8 @@ class SimulationConfig:
             cmd += ["-a", ",".join(self.additional_files)]
         if self.tripinfo_file:
             cmd += ["--tripinfo-output", self.tripinfo_file,
-                    "--tripinfo-output.write-unfinished", "true"]
+                    "--tripinfo-output.write-unfinished", "true",
+                    "--tripinfo-output.write-undeparted", "true"]
         if self.statistics_file:
             cmd += ["--statistic-output", self.statistics_file]
         return cmd + list(self.extra_args)

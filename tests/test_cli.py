@@ -1,0 +1,35 @@
+"""The ``tsc`` command on the base install: scenarios and evaluate."""
+
+from __future__ import annotations
+
+import json
+
+from tsc_algos.cli import main
+
+
+def test_scenarios_lists_arterial5(capsys):
+    assert main(["scenarios", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert {"name": "arterial5", "env_id": "tsc/Arterial5-v0"}.items() <= rows[0].items()
+
+
+def test_evaluate_current_and_saved_plan_agree(capsys, tmp_path, arterial5):
+    """Two seeds in two worker processes; a saved copy of the current plan gives the same table."""
+    assert main(["evaluate", "--plan", "current", "--seeds", "0", "1", "--json"]) == 0
+    first = json.loads(capsys.readouterr().out)
+    path = arterial5.current_plan().save(tmp_path / "plan.json")
+    assert main(["evaluate", "--plan", str(path), "--seeds", "0", "1", "--json",
+                 "--workers", "1"]) == 0
+    second = json.loads(capsys.readouterr().out)
+    assert [r["seed"] for r in first["runs"]] == [0, 1]
+    assert first["runs"] == second["runs"]
+    assert first["runs"][0] != first["runs"][1]
+    w = [r["waiting_time_s"] for r in first["runs"]]
+    assert abs(first["summary"]["waiting_time_s"]["mean"] - sum(w) / 2) < 1e-9
+
+
+def test_evaluate_bad_plan_file_is_a_clear_error(capsys, tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "tsc-plan/1", "intersections": "oops"}')
+    assert main(["evaluate", "--plan", str(bad), "--seeds", "0"]) == 2
+    assert "intersections" in capsys.readouterr().err

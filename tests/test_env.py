@@ -1,0 +1,338 @@
+"""CycleSignalEnv against real SUMO: API conformance, exact timing, no perturbation, bad input."""
+
+from __future__ import annotations
+
+import subprocess
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pettingzoo
+import pytest
+from pettingzoo.test import api_test, parallel_api_test
+
+import tsc_env
+from tsc_env import CycleSignalEnv, SignalPlan, SumoError
+from tsc_env.metrics import episode_metrics
+from tsc_env.simulation import Simulation, sumo_binary
+
+
+def run_constant(env: CycleSignalEnv, seed: int, greens=None):
+    """One episode with a constant action (default: the base plan); returns (rewards, infos)."""
+    env.reset(seed=seed)
+    greens = greens or {a: env.base_plan[a].greens_s for a in env.possible_agents}
+    rewards, last = [], None
+    while env.agents:
+        _, r, _, _, last = env.step({a: greens[a] for a in env.agents})
+        rewards.append(r)
+    return rewards, last
+
+
+def plain_sumo_metrics(env: CycleSignalEnv, seed: int, tmp_path, additional=()):
+    """The same net, routes, window and seed run by the plain ``sumo`` binary."""
+    cfg = env.sumo_config(seed)
+    cmd = [sumo_binary(), "-n", cfg.net_file, "-r", ",".join(cfg.route_files),
+           "--begin", str(cfg.begin_s), "--end", str(cfg.end_s), "--step-length", "1",
+           "--seed", str(seed), "--time-to-teleport", str(cfg.time_to_teleport_s),
+           "--no-step-log", "true", "--tripinfo-output", str(tmp_path / "ti.xml"),
+           "--tripinfo-output.write-unfinished", "true",
+           "--tripinfo-output.write-undeparted", "true",
+           "--statistic-output", str(tmp_path / "stats.xml")]
+    if additional:
+        cmd += ["-a", ",".join(map(str, additional))]
+    subprocess.run(cmd, check=True, capture_output=True)
+    sc = env.scenario
+    return episode_metrics(tmp_path / "ti.xml", sc.begin_s, sc.end_s, env.delta_s,
+                           str(tmp_path / "stats.xml"))
+
+
+# -- PettingZoo conformance ------------------------------------------------------------------
+
+def test_registry_ids():
+    assert "tsc/Arterial5-v0" in tsc_env.ENV_IDS
+    assert "tsc/Arterial5-v0" in pettingzoo.parallel_registry
+    assert "tsc/Arterial5-v0" in pettingzoo.aec_registry
+
+
+def test_parallel_api_through_registry():
+    env = pettingzoo.make("parallel", "tsc/Arterial5-v0")
+    try:
+        assert env.possible_agents == ["J1", "J2", "J3", "J4", "J5"]
+        assert [env.action_space(a).shape[0] for a in env.possible_agents] == [5, 3, 2, 2, 2]
+        parallel_api_test(env, num_cycles=20)
+    finally:
+        env.close()
+
+
+def test_aec_api_through_registry(short_arterial5):
+    env = pettingzoo.make("aec", "tsc/Arterial5-v0", scenario=short_arterial5)
+    try:
+        api_test(env, num_cycles=10)
+    finally:
+        env.close()
+
+
+# -- the env perturbs nothing -------------------------------------------------------------------
+
+def test_current_plan_as_constant_action_equals_plain_sumo(tmp_path):
+    """Same tripinfo metrics as plain ``sumo`` on the net's own programs (no plan file)."""
+    env = CycleSignalEnv("arterial5")
+    _, info = run_constant(env, seed=3)
+    plain = plain_sumo_metrics(env, 3, tmp_path)
+    assert env.episode_metrics == plain
+    assert info["J1"]["episode"] == plain.to_dict()
+    assert plain.inserted > 1000
+
+
+def test_exported_plan_reproduces_env_metrics(tmp_path):
+    """A plan exported to an additional file and run by plain ``sumo -a`` gives the env's
+    numbers."""
+    current = SignalPlan.from_net(CycleSignalEnv("arterial5").files.net_file, min_green_s=10)
+    theta = current.to_vector() * np.linspace(0.6, 1.2, current.to_vector().size)
+    plan = current.with_vector(theta, cycle_s=120)
+    env = CycleSignalEnv("arterial5", plan=plan)
+    assert env.cycle_s == 120
+    run_constant(env, seed=1)
+    add = plan.write_sumo_additional(tmp_path / "plan.add.xml", align_to_s=env.scenario.begin_s)
+    plain = plain_sumo_metrics(env, 1, tmp_path, additional=[add])
+    assert env.episode_metrics == plain
+
+
+# -- the executed timing is the requested one -----------------------------------------------------
+
+def test_timing_audit_second_by_second(short_arterial5, monkeypatch):
+    """Record every light's state each simulated second; check greens, transitions and cycles."""
+    states: dict[int, dict[str, str]] = {}
+    original = Simulation.step
+
+    def recording_step(self, until_s=None):
+        original(self, until_s)
+        if until_s is None:  # the state in force during the second just simulated
+            t = self.time_s - 1
+            states[t] = {tl: self.signal_state(tl) for tl in env.possible_agents}
+
+    monkeypatch.setattr(Simulation, "step", recording_step)
+    env = CycleSignalEnv(short_arterial5, cycle_s=130)
+    rng = np.random.default_rng(7)
+    env.reset(seed=0)
+    cycles = []
+    while env.agents:
+        actions = {a: rng.uniform(5, 80, env.action_space(a).shape) for a in env.agents}
+        _, _, _, _, infos = env.step(actions)
+        cycles.append(infos)
+    assert len(cycles) == 600 // 130
+    for infos in cycles:
+        lengths = set()
+        for agent, info in infos.items():
+            prog = env.base_plan[agent].with_greens(info["greens"])
+            expected = [ph.state for ph in prog.phases for _ in range(ph.duration_s)]
+            t0 = info["time_s"]
+            seen = [states[t][agent] for t in range(t0, t0 + info["cycle_s"])]
+            assert seen == expected, f"{agent} cycle at {t0}"
+            greens = np.asarray(info["greens"])
+            assert np.all(greens >= env.action_space(agent).low)
+            assert np.all(greens <= env.action_space(agent).high)
+            lengths.add(int(greens.sum()) + prog.lost_time_s)
+        assert lengths == {130}
+
+
+def test_out_of_range_actions_are_clipped_and_projected(short_arterial5):
+    env = CycleSignalEnv(short_arterial5)
+    env.reset(seed=0)
+    acts = {a: np.full(env.action_space(a).shape, 1e6) for a in env.agents}
+    acts["J1"] = np.array([-50.0, 0.0, 3.0, 500.0, 20.0])
+    _, _, _, _, infos = env.step(acts)
+    for a, info in infos.items():
+        prog = env.base_plan[a]
+        g = info["greens"]
+        assert g.sum() + prog.lost_time_s == env.cycle_s
+        assert np.all(g >= prog.min_green_s) and np.all(g <= prog.max_green_s)
+        assert np.all(g == np.round(g))
+    env.close()
+
+
+# -- rewards, traces, observations ---------------------------------------------------------------
+
+def test_rewards_and_trace_are_consistent(short_arterial5):
+    env = CycleSignalEnv(short_arterial5, record_trace=True, reward="local")
+    obs0, _ = env.reset(seed=2)
+    greens = {a: env.base_plan[a].greens_s for a in env.agents}
+    _, rewards, _, _, infos = env.step(greens)
+    ell = env.cycle_s / env.delta_s
+    for a, info in infos.items():
+        tr = info["trace"]
+        k = -(-env.cycle_s // env.delta_s)
+        assert tr["observation"].shape == (k, *env.observation_space(a).shape)
+        np.testing.assert_array_equal(tr["observation"][0], obs0[a])
+        assert tr["duration_s"].sum() == env.cycle_s
+        assert rewards[a] == pytest.approx(info["reward_local"])
+        assert info["reward_local"] == pytest.approx(tr["reward_local"].sum() / ell)
+        assert info["reward_global"] == pytest.approx(tr["reward_global"].sum() / ell)
+        assert info["reward_global"] <= info["reward_local"] <= 0
+        # the first sampling steps are in green 1, transitions are marked -1
+        assert tr["green"][0] == 0 and -1 in tr["green"]
+        assert set(tr["green"]) <= {-1, *range(env.base_plan[a].n_greens)}
+    env.close()
+
+
+def test_named_and_callable_observations(short_arterial5):
+    env = CycleSignalEnv(short_arterial5, observation="queue")
+    obs, _ = env.reset(seed=0)
+    spec = env.specs["J3"]
+    assert obs["J3"].shape == (len(spec.incoming_lanes) + spec.n_greens + 1,)
+    assert env.observation_space("J3").contains(obs["J3"])
+    env.close()
+
+    def total_queue(reading, spec):
+        return np.array([reading.queue.sum(), reading.time_fraction])
+
+    env = CycleSignalEnv(short_arterial5, observation=total_queue)
+    obs, _ = env.reset(seed=0)
+    assert obs["J1"].shape == (2,) and env.observation_space("J1").shape == (2,)
+    env.close()
+    with pytest.raises(ValueError, match="observation='nope'"):
+        CycleSignalEnv(short_arterial5, observation="nope")
+
+
+# -- seeding -----------------------------------------------------------------------------------
+
+def test_same_seed_same_numbers_other_seed_other_arrivals(short_arterial5):
+    env = CycleSignalEnv(short_arterial5)
+    r1, i1 = run_constant(env, seed=5)
+    r2, i2 = run_constant(env, seed=5)
+    _, i3 = run_constant(env, seed=6)
+    assert r1 == r2 and i1["J1"]["episode"] == i2["J1"]["episode"]
+    assert i3["J1"]["episode"] != i1["J1"]["episode"]
+    env.close()
+
+
+# -- bad input: one test per case ----------------------------------------------------------------
+
+@pytest.fixture()
+def live_env(short_arterial5):
+    env = CycleSignalEnv(short_arterial5)
+    env.reset(seed=0)
+    yield env
+    env.close()
+
+
+def good_actions(env):
+    return {a: env.base_plan[a].greens_s for a in env.agents}
+
+
+def assert_usable_after_reset(env):
+    env.reset(seed=1)
+    _, _, _, _, infos = env.step(good_actions(env))
+    assert set(infos) == set(env.possible_agents)
+
+
+def assert_nothing_applied(env, bad, match, exc=ValueError):
+    t = env.time_s
+    with pytest.raises(exc, match=match):
+        env.step(bad)
+    assert env.time_s == t
+    # the same episode continues with a valid action, then reset also works
+    env.step(good_actions(env))
+    assert env.time_s == t + env.cycle_s
+    assert_usable_after_reset(env)
+
+
+def test_bad_action_wrong_shape(live_env):
+    bad = good_actions(live_env) | {"J2": np.ones(5)}
+    assert_nothing_applied(live_env, bad, r"agent 'J2': action has shape \(5,\); expected shape "
+                                          r"\(3,\)")
+
+
+def test_bad_action_nan(live_env):
+    bad = good_actions(live_env) | {"J3": np.array([np.nan, 30.0])}
+    assert_nothing_applied(live_env, bad, r"agent 'J3': .*NaN or inf; expected shape \(2,\)")
+
+
+def test_bad_action_inf(live_env):
+    bad = good_actions(live_env) | {"J4": np.array([20.0, np.inf])}
+    assert_nothing_applied(live_env, bad, r"agent 'J4': .*NaN or inf.*within")
+
+
+def test_bad_action_missing_agent(live_env):
+    bad = good_actions(live_env)
+    del bad["J5"]
+    assert_nothing_applied(live_env, bad, r"missing \['J5'\]")
+
+
+def test_bad_action_unknown_agent(live_env):
+    bad = good_actions(live_env) | {"J9": np.ones(2)}
+    assert_nothing_applied(live_env, bad, r"unknown \['J9'\]")
+
+
+def test_bad_action_not_numeric(live_env):
+    bad = good_actions(live_env) | {"J1": ["a", "b", "c", "d", "e"]}
+    assert_nothing_applied(live_env, bad, r"agent 'J1': action .* is not numeric")
+
+
+def test_step_before_reset(short_arterial5):
+    env = CycleSignalEnv(short_arterial5)
+    with pytest.raises(RuntimeError, match="before reset"):
+        env.step({})
+    assert_usable_after_reset(env)
+    env.close()
+
+
+def test_step_after_truncation(short_arterial5):
+    env = CycleSignalEnv(short_arterial5)
+    _, last = run_constant(env, seed=0)
+    assert "episode" in last["J1"]
+    with pytest.raises(RuntimeError, match="episode is over"):
+        env.step(good_actions(env) or {a: env.base_plan[a].greens_s for a in env.possible_agents})
+    assert_usable_after_reset(env)
+    env.close()
+
+
+def test_infeasible_shared_cycle_is_refused(short_arterial5):
+    with pytest.raises(ValueError, match=r"intersection 'J1': cycle 40 s is infeasible"):
+        CycleSignalEnv(short_arterial5, cycle_s=40)
+
+
+# -- the simulator ------------------------------------------------------------------------------
+
+def test_second_live_libsumo_env_fails_loudly(short_arterial5):
+    first = CycleSignalEnv(short_arterial5)
+    first.reset(seed=0)
+    second = CycleSignalEnv(short_arterial5)
+    with pytest.raises(RuntimeError, match="one simulation per process"):
+        second.reset(seed=0)
+    first.step(good_actions(first))  # the first one is untouched
+    first.close()
+    second.reset(seed=0)
+    second.close()
+
+
+def test_traci_backend_gives_the_same_numbers(short_arterial5):
+    a = CycleSignalEnv(short_arterial5)
+    ra, ia = run_constant(a, seed=4)
+    a.close()
+    b = CycleSignalEnv(short_arterial5, backend="traci")
+    rb, ib = run_constant(b, seed=4)
+    b.close()
+    assert ra == rb and ia["J1"]["episode"] == ib["J1"]["episode"]
+
+
+def test_sumo_error_carries_sumos_message(short_arterial5, tmp_path):
+    bad_routes = tmp_path / "bad.rou.xml"
+    bad_routes.write_text('<routes><vehicle id="v" depart="63000" route="nowhere"/></routes>')
+    env = CycleSignalEnv(short_arterial5)
+    env.files = type(env.files)(env.files.net_file, (str(bad_routes),))
+    with pytest.raises(SumoError, match="nowhere"):
+        env.reset(seed=0)
+    env.files = short_arterial5.files()
+    assert_usable_after_reset(env)
+    env.close()
+
+
+def test_tripinfo_window_excludes_warmup(short_arterial5):
+    env = CycleSignalEnv(short_arterial5)
+    run_constant(env, seed=0)
+    departs = [float(e.get("depart")) for e in ET.parse(env.sumo_config(0).tripinfo_file)
+               .getroot().iter("tripinfo") if float(e.get("depart")) >= 0]
+    in_window = sum(d >= short_arterial5.begin_s for d in departs)
+    assert 0 < in_window < len(departs)
+    assert env.episode_metrics.inserted == in_window
+    env.close()

@@ -1,0 +1,30 @@
+"""Every example runs as a user would run it (a fresh interpreter each)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def run(script: str, *args: str) -> str:
+    proc = subprocess.run([sys.executable, str(EXAMPLES / script), *args], capture_output=True,
+                          text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return proc.stdout
+
+
+def test_random_agent_example():
+    out = run("random_agent.py", "--seed", "1")
+    assert "episode metrics:" in out and "waiting_time_s" in out
+
+
+def test_evaluate_plan_example(tmp_path):
+    out = run("evaluate_plan.py", "--cycle", "110", "--seeds", "0", "--out", str(tmp_path))
+    assert "cycle 110 s: mean waiting" in out
+    plan = json.loads((tmp_path / "plan.json").read_text())
+    assert plan["format"] == "tsc-plan/1"
+    assert (tmp_path / "plan.add.xml").read_text().count("<tlLogic") == 5

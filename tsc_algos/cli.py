@@ -1,0 +1,110 @@
+"""The ``tsc`` command. One home for the CLI.
+
+Commands that only need the environment (``scenarios``, ``evaluate``) import no torch, so they work
+on the base install; algorithm commands import their modules when they run.
+
+    tsc scenarios
+    tsc evaluate --scenario arterial5 --plan current --seeds 0 1 2 [--json] [--workers N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+from rich.table import Table
+
+console = Console(stderr=True)
+
+
+def _load_plan(spec: str, scenario):
+    from tsc_env.plan import SignalPlan
+
+    if spec == "current":
+        return scenario.current_plan()
+    return SignalPlan.load(spec)
+
+
+def cmd_scenarios(args: argparse.Namespace) -> int:
+    from tsc_env.scenarios import list_scenarios
+
+    rows = [{"name": s.name, "env_id": s.env_id, "window_s": [s.begin_s, s.end_s],
+             "warmup_s": s.warmup_s, "description": s.description} for s in list_scenarios()]
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    table = Table(title="tsc scenarios")
+    for col in ("name", "PettingZoo id", "window (s)", "warm-up (s)", "description"):
+        table.add_column(col)
+    for r in rows:
+        table.add_row(r["name"], r["env_id"], f"{r['window_s'][0]}-{r['window_s'][1]}",
+                      str(r["warmup_s"]), r["description"])
+    Console().print(table)
+    return 0
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from tsc_env.evaluation import evaluate_plan, summarize
+    from tsc_env.metrics import METRIC_NAMES
+    from tsc_env.scenarios import get_scenario
+
+    scenario = get_scenario(args.scenario)
+    plan = _load_plan(args.plan, scenario)
+    with Progress("[progress.description]{task.description}", BarColumn(),
+                  MofNCompleteColumn(), TimeElapsedColumn(), console=console,
+                  disable=args.json) as bar:
+        task = bar.add_task(f"{scenario.name}: {args.plan}", total=len(args.seeds))
+        runs = evaluate_plan(scenario, plan, args.seeds, workers=args.workers,
+                             progress=lambda _: bar.advance(task))
+    summary = summarize(runs)
+    if args.json:
+        print(json.dumps({"scenario": scenario.name, "plan": args.plan, "seeds": args.seeds,
+                          "runs": [{"seed": r.seed, **r.metrics.to_dict()} for r in runs],
+                          "summary": summary}, indent=2))
+        return 0
+    table = Table(title=f"{scenario.name}, plan {args.plan}, seeds {args.seeds}")
+    table.add_column("metric")
+    for r in runs:
+        table.add_column(f"seed {r.seed}", justify="right")
+    table.add_column("mean ± std", justify="right")
+    for name in METRIC_NAMES:
+        vals = [getattr(r.metrics, name) for r in runs]
+        s = summary[name]
+        table.add_row(name, *[f"{v:.2f}" for v in vals], f"{s['mean']:.2f} ± {s['std']:.2f}")
+    Console().print(table)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="tsc", description="Traffic-signal control over SUMO.")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("scenarios", help="list the scenarios and their PettingZoo ids")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.set_defaults(func=cmd_scenarios)
+
+    p = sub.add_parser("evaluate", help="evaluate a fixed-time plan on seeds")
+    p.add_argument("--scenario", default="arterial5")
+    p.add_argument("--plan", default="current", help="'current' or a plan JSON file")
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.set_defaults(func=cmd_evaluate)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ValueError, FileNotFoundError, RuntimeError) as exc:
+        console.print(f"[red]error:[/red] {exc}")
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
