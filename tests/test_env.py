@@ -174,6 +174,20 @@ def test_rewards_and_trace_are_consistent(short_arterial5):
     env.close()
 
 
+def test_junction_waiting_adds_internal_edges(short_arterial5):
+    """Local rewards do not change; the global one adds vehicles halted inside junctions."""
+    out = {}
+    for flag in (False, True):
+        env = CycleSignalEnv(short_arterial5, junction_waiting=flag)
+        env.reset(seed=0)
+        _, _, _, _, infos = env.step(good_actions(env))
+        out[flag] = infos
+        env.close()
+    assert out[True]["J1"]["reward_global"] < out[False]["J1"]["reward_global"]
+    for a in out[True]:
+        assert out[True][a]["reward_local"] == out[False][a]["reward_local"]
+
+
 def test_named_and_callable_observations(short_arterial5):
     env = CycleSignalEnv(short_arterial5, observation="queue")
     obs, _ = env.reset(seed=0)

@@ -37,6 +37,8 @@ Arguments of :class:`CycleSignalEnv`:
 ``reward``        ``"global"``, ``"local"`` or ``f(agent, r_local, r_global, info)``
 ``observation``   ``"default"``, ``"queue"``, an ObservationFunction or ``f(reading, spec)``
 ``record_trace``  put the cycle's per-sampling-step data in ``infos[agent]["trace"]``
+``junction_waiting`` count vehicles halted inside junctions (internal lanes) in the global
+                  reward too (exact network-wide waiting; reads 3x the edges every second)
 ``warmup_s``      override the scenario's warm-up (seconds)
 ``seed``          seeds the sequence of SUMO seeds used by ``reset()`` without a seed
 ``backend``       ``"libsumo"`` (default, one live env per process) or ``"traci"``
@@ -63,21 +65,12 @@ from pettingzoo import ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
 from tsc_env.metrics import EpisodeMetrics, episode_metrics
-from tsc_env.network import read_layouts
+from tsc_env.network import lane_edge, network_edges, read_layouts
 from tsc_env.observations import AgentSpec, ObservationFunction, Reading, make_observation
 from tsc_env.plan import IntersectionProgram, PlanError, SignalPlan
 from tsc_env.rewards import RewardFn, cycle_reward, resolve_reward
 from tsc_env.scenarios import Scenario, get_scenario
-from tsc_env.simulation import (
-    LANE_MEAN_SPEED,
-    LANE_QUEUE,
-    LANE_VEHICLES,
-    LANE_WAITING,
-    Simulation,
-    SimulationConfig,
-)
-
-_LANE_VARS = (LANE_QUEUE, LANE_VEHICLES, LANE_MEAN_SPEED, LANE_WAITING)
+from tsc_env.simulation import LANE_QUEUE, Simulation, SimulationConfig
 
 
 def default_shared_cycle(plan: SignalPlan) -> int:
@@ -108,6 +101,7 @@ class CycleSignalEnv(ParallelEnv):
         reward: str | RewardFn = "global",
         observation: str | ObservationFunction | Callable = "default",
         record_trace: bool = False,
+        junction_waiting: bool = False,
         warmup_s: int | None = None,
         seed: int | None = None,
         backend: str = "libsumo",
@@ -162,11 +156,20 @@ class CycleSignalEnv(ParallelEnv):
             a: spaces.Box(s.min_green_s, s.max_green_s, dtype=np.float32)
             for a, s in self.specs.items()}
         # Lanes of all agents concatenated, with each agent's slice, for vectorized sums.
+        # Lanes of all agents concatenated, with each agent's slice (observations).
         self._lanes = [ln for a in self.possible_agents for ln in self.specs[a].incoming_lanes]
         counts = [len(self.specs[a].incoming_lanes) for a in self.possible_agents]
         starts = np.cumsum([0, *counts])
         self._slices = {a: slice(int(s), int(s) + c)
                         for a, s, c in zip(self.possible_agents, starts, counts)}
+        # Edges read every second for the rewards: local = an agent's incoming edges, global =
+        # every road edge (plus junction-internal edges with junction_waiting=True).
+        self.junction_waiting = bool(junction_waiting)
+        self._edges = network_edges(self.files.net_file, internal=self.junction_waiting)
+        position = {e: i for i, e in enumerate(self._edges)}
+        self._agent_edges = {
+            a: np.array(sorted({position[lane_edge(ln)] for ln in self.specs[a].incoming_lanes}))
+            for a in self.possible_agents}
 
         self._seed_rng = np.random.default_rng(seed)
         self._sim: Simulation | None = None
@@ -208,8 +211,6 @@ class CycleSignalEnv(ParallelEnv):
         self.seed_used = int(seed)
         self._sim = Simulation(self.sumo_config(self.seed_used)).start()
         sim = self._sim
-        sim.subscribe_lanes(self._lanes, _LANE_VARS)
-        self._edges = sim.edge_ids()
         sim.subscribe_edges(self._edges, (LANE_QUEUE,))
         sim.step(self.scenario.begin_s)
         self._time = sim.time_s
@@ -236,27 +237,25 @@ class CycleSignalEnv(ParallelEnv):
             sim.install_cycle(prog)
 
         n_steps = -(-C // d)
-        local_wait = np.zeros((n_steps, len(self._lanes)), np.float64)
-        global_wait = np.zeros(n_steps, np.float64)
+        edges, n_edges = self._edges, len(self._edges)
+        wait = np.zeros((n_steps, n_edges), np.float64)  # halted vehicle-seconds per edge
         trace_obs: dict[str, list[np.ndarray]] = {a: [] for a in self.agents}
-        trace_lanes = self.record_trace
-        lanes = None
         for k in range(n_steps):
-            if trace_lanes:
-                lanes = lanes if lanes is not None else self._read_lanes()
+            if self.record_trace:
+                lanes = self._read_lanes()
                 for a in self.agents:
                     trace_obs[a].append(self._observation(a, lanes, cycle_time_s=k * d))
+            row = wait[k]
             for _ in range(min(d, C - k * d)):
                 sim.step()
-                lane_res = sim.lane_results()
-                local_wait[k] += [lane_res[ln][LANE_QUEUE] for ln in self._lanes]
-                global_wait[k] += sum(v[LANE_QUEUE] for v in sim.edge_results().values())
-            lanes = self._lanes_from(lane_res) if trace_lanes else None
+                res = sim.edge_results()
+                row += np.fromiter((res[e][LANE_QUEUE] for e in edges), np.float64, n_edges)
         self._time = sim.time_s
 
         for a, prog in programs.items():
             self._last_greens[a] = np.asarray(prog.greens_s, np.float32)
-        per_agent = {a: local_wait[:, s].sum(axis=1) for a, s in self._slices.items()}
+        per_agent = {a: wait[:, idx].sum(axis=1) for a, idx in self._agent_edges.items()}
+        global_wait = wait.sum(axis=1)
         r_global = cycle_reward(global_wait.sum(), C, d)
         truncated = self._time + C > self.scenario.end_s
         if truncated:
@@ -341,10 +340,8 @@ class CycleSignalEnv(ParallelEnv):
             for a, x in greens.items()}
 
     def _read_lanes(self) -> dict[str, np.ndarray]:
-        return self._lanes_from(self._sim.lane_results())
-
-    def _lanes_from(self, res: Mapping[str, Mapping[int, float]]) -> dict[str, np.ndarray]:
-        arr = np.array([[res[ln][v] for v in _LANE_VARS] for ln in self._lanes], np.float32)
+        """The observed lanes' queue, vehicles, mean speed and waiting, read now."""
+        arr = self._sim.read_lanes(self._lanes)
         return {"queue": arr[:, 0], "vehicles": arr[:, 1], "speed": arr[:, 2], "waiting": arr[:, 3]}
 
     def _observation(self, agent: str, lanes: Mapping[str, np.ndarray], *,

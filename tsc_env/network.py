@@ -153,8 +153,12 @@ def read_layouts(net_file: str | os.PathLike,
     return layouts
 
 
-def all_lanes(net_file: str | os.PathLike) -> list[str]:
-    """Every lane of the net, internal (junction) lanes included: the global reward's domain."""
+def network_edges(net_file: str | os.PathLike, internal: bool = False) -> list[str]:
+    """Every road edge of the net (sorted), and junction-internal edges too if ``internal``."""
     net = read_net(net_file)
-    lanes = [ln.getID() for e in net.getEdges(withInternal=True) for ln in e.getLanes()]
-    return sorted(lanes)
+    return sorted(e.getID() for e in net.getEdges(withInternal=internal))
+
+
+def lane_edge(lane_id: str) -> str:
+    """The edge a lane belongs to (SUMO lane ids are ``<edge>_<index>``)."""
+    return lane_id.rsplit("_", 1)[0]

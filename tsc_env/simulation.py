@@ -26,6 +26,7 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import traci.constants as tc
 
 from tsc_env.plan import IntersectionProgram
@@ -39,9 +40,12 @@ class SumoError(RuntimeError):
 
 
 def sumo_home() -> str:
-    """SUMO's install directory (from the pip package), exported as SUMO_HOME when unset."""
+    """SUMO's install directory, exported as SUMO_HOME when unset or without ``bin/sumo``.
+
+    (``import libsumo`` points SUMO_HOME at the ``sumo_data`` package, which has no binaries.)
+    """
     home = os.environ.get("SUMO_HOME")
-    if not home or not os.path.isdir(home):
+    if not home or not (Path(home) / "bin" / "sumo").exists():
         import sumo
 
         home = sumo.SUMO_HOME
@@ -257,6 +261,20 @@ class Simulation:
     def lane_results(self) -> dict[str, dict[int, float]]:
         """All lane subscription results of the last step, in one call."""
         return self.conn.lane.getAllSubscriptionResults()
+
+    def read_lanes(self, lane_ids: Sequence[str]) -> np.ndarray:
+        """[L, 4] queue, vehicles, mean speed (m/s), waiting (s) of the lanes, read now.
+
+        Direct getters: cheaper than keeping a lane subscription computed every second when the
+        lanes are only needed at sampling instants.
+        """
+        lane = self.conn.lane
+        try:
+            return np.array([(lane.getLastStepHaltingNumber(x), lane.getLastStepVehicleNumber(x),
+                              lane.getLastStepMeanSpeed(x), lane.getWaitingTime(x))
+                             for x in lane_ids], np.float32).reshape(len(lane_ids), 4)
+        except Exception as exc:
+            self._fail(exc, "reading lanes")
 
     def edge_results(self) -> dict[str, dict[int, float]]:
         return self.conn.edge.getAllSubscriptionResults()
