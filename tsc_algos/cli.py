@@ -5,6 +5,7 @@ on the base install; algorithm commands import their modules when they run.
 
     tsc scenarios
     tsc evaluate --scenario arterial5 --plan current --seeds 0 1 2 [--json] [--workers N]
+    tsc nes --scenario arterial5 --budget 600 --workers 2 --out runs/nes
 """
 
 from __future__ import annotations
@@ -79,6 +80,35 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_nes(args: argparse.Namespace) -> int:
+    from tsc_algos.nes.run import run_nes
+    from tsc_algos.nes.trainer import NESConfig
+    from tsc_env.scenarios import get_scenario
+
+    scenario = get_scenario(args.scenario)
+    config = NESConfig(budget=args.budget, pairs=args.pairs, sigma=args.sigma, lr=args.lr,
+                       optimizer=args.optimizer, sampler=args.sampler, seed=args.seed,
+                       fitness=args.fitness, eval_seeds=tuple(args.eval_seeds))
+    evaluator = "ray" if args.ray or args.ray_address else args.evaluator
+    with Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
+                  TimeElapsedColumn(), console=console) as bar:
+        task = bar.add_task(f"NES {scenario.name} (queries)", total=args.budget)
+
+        def advance(row: dict) -> None:
+            bar.update(task, completed=row["queries"],
+                       description=f"NES gen {row['generation']}: mean "
+                       f"{row[f'mean_{args.fitness}']:.1f}, cycle {row['theta_cycle_s']:.0f} s")
+
+        summary = run_nes(scenario, args.out, config, base_plan=_load_plan(args.plan, scenario),
+                          evaluator=evaluator, workers=args.workers,
+                          ray_address=args.ray_address, on_generation=advance)
+    cur, nes = summary["current"]["waiting_time_s"], summary["nes"]["waiting_time_s"]
+    console.print(f"held-out seeds {summary['heldout_seeds']}: waiting {cur['mean']:.1f} s "
+                  f"(base plan) -> {nes['mean']:.1f} s (NES), "
+                  f"{100 * summary['waiting_reduction']:.1f}% lower; outputs in {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tsc", description="Traffic-signal control over SUMO.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -94,6 +124,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.set_defaults(func=cmd_evaluate)
+
+    p = sub.add_parser("nes", help="optimize the fixed-time plan with NES (resumes from --out)")
+    p.add_argument("--scenario", default="arterial5")
+    p.add_argument("--plan", default="current", help="starting plan: 'current' or a JSON file")
+    p.add_argument("--budget", type=int, default=600, help="simulator queries")
+    p.add_argument("--pairs", type=int, default=10, help="antithetic pairs per generation")
+    p.add_argument("--sigma", type=float, default=3.0, help="perturbation scale, seconds")
+    p.add_argument("--lr", type=float, default=15.0, help="alpha of the NES update")
+    p.add_argument("--optimizer", choices=["sgd", "adam"], default="sgd")
+    p.add_argument("--sampler", choices=["least_phases", "conditioned"], default="least_phases")
+    p.add_argument("--fitness", default="waiting_time_s")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--eval-seeds", type=int, nargs="+", default=[10_000, 10_001, 10_002])
+    p.add_argument("--evaluator", choices=["process", "sequential", "ray"], default="process")
+    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--ray", action="store_true", help="evaluate with a local Ray")
+    p.add_argument("--ray-address", default=None, help="join an existing Ray cluster")
+    p.add_argument("--out", default="runs/nes")
+    p.set_defaults(func=cmd_nes)
     return parser
 
 

@@ -1,0 +1,134 @@
+"""A complete NES run with its outputs: what ``tsc nes`` and the pipeline call.
+
+Writes into ``out_dir``: ``checkpoint.json`` (atomic, every generation; a rerun resumes from it),
+``plan.json`` and ``plan.add.xml`` (the final plan; plain ``sumo -a plan.add.xml`` runs it),
+``log/`` (TorchRL CSV logger, TensorBoard too when installed), ``figures/`` (the paper's three:
+waiting time vs queries, cycle length vs queries, phase ratios of intersection 1 against waiting
+time) and ``summary.json`` (held-out evaluation of the current and the final plan).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from tsc_algos.nes.evaluators import make_evaluator
+from tsc_algos.nes.trainer import NESConfig, NESTrainer
+from tsc_env.evaluation import evaluate_plan, summarize
+from tsc_env.plan import SignalPlan, atomic_write_text
+from tsc_env.scenarios import Scenario, get_scenario
+
+
+def _logger(out_dir: Path):
+    from torchrl.record.loggers.csv import CSVLogger
+
+    loggers = [CSVLogger("nes", log_dir=str(out_dir / "log"))]
+    try:
+        from torchrl.record.loggers.tensorboard import TensorboardLogger
+
+        loggers.append(TensorboardLogger("nes", log_dir=str(out_dir / "log")))
+    except (ImportError, ModuleNotFoundError):
+        pass
+    return loggers
+
+
+def run_nes(scenario: str | Scenario, out_dir: str | Path, config: NESConfig, *,
+            base_plan: SignalPlan | None = None, evaluator: str = "process",
+            workers: int | None = None, ray_address: str | None = None,
+            on_generation: Callable[[dict], None] | None = None) -> dict:
+    """Run (or resume) NES; write plan, figures, logs and a held-out summary. Returns it."""
+    scenario = get_scenario(scenario)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    base = base_plan or scenario.current_plan()
+    loggers = _logger(out)
+
+    def log(row: dict) -> None:
+        for lg in loggers:
+            for key in ("queries", f"mean_{config.fitness}", f"best_{config.fitness}",
+                        "theta_cycle_s", "grad_norm"):
+                lg.log_scalar(key, row[key], step=row["generation"])
+        if on_generation:
+            on_generation(row)
+
+    ev = make_evaluator(evaluator, scenario, workers, ray_address)
+    try:
+        trainer = NESTrainer(base, ev, config, out_dir=out, on_generation=log)
+        plan = trainer.run()
+    finally:
+        ev.close()
+    plan.save(out / "plan.json")
+    plan.write_sumo_additional(out / "plan.add.xml", align_to_s=scenario.begin_s)
+    history = trainer.state.history
+    plot_nes(history, config.fitness, out / "figures", base.n_greens[0])
+
+    seeds = list(config.eval_seeds)
+    summary = {"scenario": scenario.name, "config": vars(config) | {"eval_seeds": seeds},
+               "queries": trainer.state.queries, "generations": trainer.state.generation,
+               "final_plan": plan.greens, "final_cycle_s": plan.shared_cycle_s,
+               "heldout_seeds": seeds}
+    for name, p in (("current", base), ("nes", plan)):
+        summary[name] = summarize(evaluate_plan(scenario, p, seeds, workers=workers))
+    cur = summary["current"]["waiting_time_s"]["mean"]
+    summary["waiting_reduction"] = 1.0 - summary["nes"]["waiting_time_s"]["mean"] / cur
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=2))
+    return summary
+
+
+def plot_nes(history: list[dict], fitness: str, fig_dir: Path, n_first: int) -> list[Path]:
+    """The paper's three NES figures from the run's history."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    q = np.array([r["queries"] for r in history])
+    mean = np.array([r[f"mean_{fitness}"] for r in history])
+    best = np.array([r[f"best_{fitness}"] for r in history])
+    paths = []
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(q, mean, label="generation mean")
+    ax.plot(q, best, label="generation best", alpha=0.7)
+    ax.set_xlabel("simulator queries")
+    ax.set_ylabel(f"{fitness} (lower is better)")
+    ax.set_title("NES learning curve")
+    ax.legend()
+    paths.append(fig_dir / "waiting_vs_queries.png")
+    fig.tight_layout()
+    fig.savefig(paths[-1], dpi=120)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    mq = [(r["queries"], m["cycle_s"]) for r in history for m in r["members"]]
+    ax.scatter(*zip(*mq), s=6, alpha=0.4, label="members")
+    ax.plot(q, [r["theta_cycle_s"] for r in history], color="k", label="theta")
+    ax.set_xlabel("simulator queries")
+    ax.set_ylabel("cycle length (s)")
+    ax.set_title("Cycle length during learning")
+    ax.legend()
+    paths.append(fig_dir / "cycle_vs_queries.png")
+    fig.tight_layout()
+    fig.savefig(paths[-1], dpi=120)
+    plt.close(fig)
+
+    members = [m for r in history for m in r["members"]]
+    greens = np.array([m["greens"][:n_first] for m in members])
+    ratio = greens / np.array([m["cycle_s"] for m in members])[:, None]
+    wait = np.array([m[fitness] for m in members])
+    k = min(4, n_first)
+    fig, axes = plt.subplots(1, k, figsize=(3.2 * k, 3.2), sharey=True)
+    for i, ax in enumerate(np.atleast_1d(axes)):
+        ax.scatter(ratio[:, i], wait, s=6, alpha=0.5)
+        ax.set_xlabel(f"phase {i + 1} ratio (green / cycle)")
+    np.atleast_1d(axes)[0].set_ylabel(fitness)
+    fig.suptitle("Intersection 1: phase ratios against waiting time")
+    paths.append(fig_dir / "phase_ratio_intersection1.png")
+    fig.tight_layout()
+    fig.savefig(paths[-1], dpi=120)
+    plt.close(fig)
+    return paths

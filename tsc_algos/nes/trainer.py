@@ -1,0 +1,227 @@
+"""NES over fixed-time plans: generations of antithetic pairs, rank shaping, a torch optimizer.
+
+Read top to bottom, one generation is:
+
+1. draw ``pairs`` constraint-keeping antithetic pairs around theta (perturbation.py);
+2. round every member to what SUMO runs (whole seconds, shared whole-second cycle);
+3. evaluate all members on the *same* SUMO seed (common random numbers; a new seed per
+   generation), counting one query per member;
+4. fitness = minus the chosen metric (mean waiting time per vehicle by default), centered ranks;
+5. ``NESLoss`` on the applied perturbations, ``optimizer.step()`` (SGD with lr alpha is the
+   paper's eq. ES_update), then theta is projected back onto the shared-cycle feasible set;
+6. log a row and write an atomic checkpoint, from which an interrupted run resumes.
+
+The budget is counted in queries (full simulations of a plan); the final plan is evaluated on
+held-out seeds that no generation used.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from tensordict import TensorDict
+
+from tsc_algos.nes.evaluators import Evaluator
+from tsc_algos.nes.loss import NESLoss, PlanParameters, centered_ranks
+from tsc_algos.nes.perturbation import PerturbationSampler, PlanGeometry, integer_members
+from tsc_env.plan import SignalPlan, atomic_write_text
+
+FITNESS_METRICS = ("waiting_time_s", "delay_s", "objective", "travel_time_s")
+
+
+@dataclass
+class NESConfig:
+    """Hyper-parameters of a run (seconds for sigma; lr is alpha of eq. ES_update)."""
+
+    budget: int = 600
+    pairs: int = 10
+    sigma: float = 3.0
+    lr: float = 15.0
+    optimizer: str = "sgd"
+    sampler: str = "least_phases"
+    other_scale: str = "n"
+    fitness: str = "waiting_time_s"
+    seed: int = 0
+    eval_seeds: tuple[int, ...] = (10_000, 10_001, 10_002)
+
+    def __post_init__(self) -> None:
+        if self.fitness not in FITNESS_METRICS:
+            raise ValueError(f"fitness={self.fitness!r}; valid: {list(FITNESS_METRICS)}")
+        if self.optimizer not in ("sgd", "adam"):
+            raise ValueError(f"optimizer={self.optimizer!r}; valid: 'sgd', 'adam'")
+        if self.pairs < 1 or self.budget < 2 * self.pairs:
+            raise ValueError(f"budget={self.budget} must allow at least one generation of "
+                             f"{self.pairs} pairs ({2 * self.pairs} queries)")
+        self.eval_seeds = tuple(self.eval_seeds)
+
+    def generation_seed(self, generation: int) -> int:
+        """The SUMO seed shared by every member of a generation (never an eval seed)."""
+        return 1_000_000 * (self.seed + 1) + generation
+
+
+@dataclass
+class NESState:
+    """Everything a resumed run needs."""
+
+    theta: list[float]
+    generation: int = 0
+    queries: int = 0
+    optimizer_state: dict | None = None
+    history: list[dict] = field(default_factory=list)
+
+
+class NESTrainer:
+    """Runs NES on a base plan with an evaluator; see the module docstring."""
+
+    def __init__(self, base_plan: SignalPlan, evaluator: Evaluator, config: NESConfig,
+                 out_dir: str | os.PathLike | None = None,
+                 on_generation: Callable[[dict], None] | None = None,
+                 recorder: Callable[[int, Sequence[SignalPlan], list], None] | None = None):
+        self.base_plan = base_plan
+        self.evaluator = evaluator
+        self.config = config
+        self.out_dir = Path(out_dir) if out_dir else None
+        self.on_generation = on_generation
+        self.recorder = recorder
+        self.geometry = PlanGeometry.from_plan(base_plan)
+        self.sampler = PerturbationSampler(self.geometry, config.sigma, config.sampler,
+                                           config.other_scale)
+        theta0 = self.geometry.feasible_point(base_plan.to_vector())
+        self.params = PlanParameters(torch.as_tensor(theta0))
+        self.loss = NESLoss(self.params, config.sigma)
+        opt_cls = torch.optim.SGD if config.optimizer == "sgd" else torch.optim.Adam
+        self.optimizer = opt_cls(self.params.parameters(), lr=config.lr)
+        self.state = NESState(theta=theta0.tolist())
+        self._logger = None
+        if self.out_dir is not None:
+            self._resume()
+
+    # -- checkpointing -----------------------------------------------------------------------
+    @property
+    def checkpoint_path(self) -> Path | None:
+        return self.out_dir / "checkpoint.json" if self.out_dir else None
+
+    def _resume(self) -> None:
+        path = self.checkpoint_path
+        if not path.exists():
+            return
+        try:
+            data = json.loads(path.read_text())
+            saved = dict(data["config"])
+            st = data["state"]
+        except (json.JSONDecodeError, KeyError, TypeError) as err:
+            raise ValueError(f"checkpoint {path} is unreadable ({err}); move it away to start "
+                             "afresh") from None
+        ours = _jsonable(asdict(self.config))
+        saved.pop("budget", None)
+        ours.pop("budget")  # a larger budget extends a run
+        if saved != ours:
+            diff = sorted(k for k in ours if saved.get(k) != ours[k])
+            raise ValueError(f"{path} was written with other settings ({diff}); use a new --out "
+                             "or the same settings")
+        self.state = NESState(st["theta"], st["generation"], st["queries"], None, st["history"])
+        with torch.no_grad():
+            self.params.theta.copy_(torch.tensor(st["theta"], dtype=torch.float64))
+        if st.get("optimizer_state") is not None:
+            self.optimizer.load_state_dict(_optimizer_from_json(st["optimizer_state"]))
+
+    def _checkpoint(self) -> None:
+        if self.checkpoint_path is None:
+            return
+        st = asdict(self.state)
+        st["optimizer_state"] = _optimizer_to_json(self.optimizer.state_dict())
+        atomic_write_text(self.checkpoint_path, json.dumps(
+            {"config": _jsonable(asdict(self.config)), "state": st}))
+
+    # -- the loop ----------------------------------------------------------------------------
+    @property
+    def theta(self) -> np.ndarray:
+        return self.params.theta.detach().cpu().numpy().copy()
+
+    def plan(self, theta: np.ndarray | None = None) -> SignalPlan:
+        """theta (default: the current mean) as an executable plan."""
+        x = self.theta if theta is None else np.asarray(theta, float)
+        return self.base_plan.with_vector(integer_members(self.geometry, [x])[0])
+
+    def generation(self) -> dict:
+        cfg, gen = self.config, self.state.generation
+        theta = self.theta
+        rng = np.random.default_rng([cfg.seed, gen])
+        members = integer_members(self.geometry, self.sampler.population(theta, cfg.pairs, rng))
+        plans = [self.base_plan.with_vector(x) for x in members]
+        sim_seed = cfg.generation_seed(gen)
+        runs = self.evaluator.evaluate(plans, sim_seed)
+        if len(runs) != len(plans):
+            raise RuntimeError(f"generation {gen}: {len(runs)} results for {len(plans)} queries")
+        if self.recorder is not None:
+            self.recorder(gen, plans, runs)
+        metric = np.array([getattr(r.metrics, cfg.fitness) for r in runs])
+        shaped = centered_ranks(torch.as_tensor(-metric))
+        batch = TensorDict({"perturbation": torch.as_tensor(members - theta),
+                            "shaped_fitness": shaped}, batch_size=[len(plans)])
+        self.optimizer.zero_grad()
+        out = self.loss(batch)
+        out["loss_nes"].backward()
+        self.optimizer.step()
+        with torch.no_grad():
+            projected = self.geometry.feasible_point(self.theta)
+            self.params.theta.copy_(torch.as_tensor(projected))
+        self.state.generation += 1
+        self.state.queries += len(plans)
+        self.state.theta = self.theta.tolist()
+        row = {
+            "generation": gen, "queries": self.state.queries, "sumo_seed": sim_seed,
+            f"mean_{cfg.fitness}": float(metric.mean()), f"best_{cfg.fitness}": float(metric.min()),
+            "theta_cycle_s": float(self.geometry.cycles(self.theta)[0]),
+            "grad_norm": float(out["grad_norm_estimate"]),
+            "members": [{"greens": m.tolist(), "cycle_s": float(self.geometry.cycles(m)[0]),
+                         cfg.fitness: float(v)} for m, v in zip(members, metric)],
+        }
+        self.state.history.append(row)
+        self._checkpoint()
+        if self.on_generation:
+            self.on_generation(row)
+        return row
+
+    def run(self) -> SignalPlan:
+        """Generations until the budget is spent (resuming where a checkpoint left off)."""
+        cfg = self.config
+        while self.state.queries + 2 * cfg.pairs <= cfg.budget:
+            self.generation()
+        return self.plan()
+
+
+def _jsonable(obj):
+    return json.loads(json.dumps(obj))
+
+
+def _optimizer_to_json(sd: dict) -> dict:
+    def conv(v):
+        if isinstance(v, torch.Tensor):
+            return {"__tensor__": v.tolist(), "dtype": str(v.dtype).replace("torch.", "")}
+        if isinstance(v, dict):
+            return {str(k): conv(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [conv(x) for x in v]
+        return v
+    return conv(sd)
+
+
+def _optimizer_from_json(data: dict) -> dict:
+    def conv(v):
+        if isinstance(v, dict) and "__tensor__" in v:
+            return torch.tensor(v["__tensor__"], dtype=getattr(torch, v["dtype"]))
+        if isinstance(v, dict):
+            return {k: conv(x) for k, x in v.items()}
+        if isinstance(v, list):
+            return [conv(x) for x in v]
+        return v
+    sd = conv(data)
+    sd["state"] = {int(k): v for k, v in sd["state"].items()}
+    return sd
