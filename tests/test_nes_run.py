@@ -50,7 +50,7 @@ def test_ray_local_evaluator(tiny_scenario):
     ray = pytest.importorskip("ray")
     ev = make_evaluator("ray", tiny_scenario, workers=2)
     try:
-        trainer, plan = run(tiny_scenario, ev, dataclasses.replace(TINY, budget=4))
+        trainer, _ = run(tiny_scenario, ev, dataclasses.replace(TINY, budget=4))
     finally:
         ev.close()
     assert not ray.is_initialized()

@@ -1,0 +1,151 @@
+"""NES against CMA-ES and random search at the same budget, on arterial5, held-out seeds.
+
+All three search the same constrained parametrization: a vector of greens mapped onto the shared
+cycle by :meth:`PlanGeometry.feasible_point` (the mean implied cycle, clipped to what every
+intersection can run, then the exact per-intersection projection) and rounded to whole seconds.
+Each uses common random numbers within a generation (one SUMO seed per generation, a new seed each
+generation, never a held-out seed); a query is one full episode. The result of each run is
+evaluated on the held-out seeds.
+
+    python benchmarks/plan_search.py --methods nes cmaes random --seeds 0 1 2 --budget 600
+
+Writes ``benchmarks/results/plan_search.json`` (atomically) and prints a markdown table. Runs
+are resumable: a finished (method, seed) is read back from the JSON instead of rerun.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from tsc_algos.nes import NESConfig, NESTrainer, PlanGeometry, integer_members, make_evaluator
+from tsc_env.evaluation import evaluate_plan, summarize
+from tsc_env.plan import SignalPlan, atomic_write_text
+from tsc_env.scenarios import get_scenario
+
+HELDOUT = (10_000, 10_001, 10_002)
+
+
+def to_plan(base: SignalPlan, geom: PlanGeometry, x: np.ndarray) -> SignalPlan:
+    return base.with_vector(integer_members(geom, [geom.feasible_point(np.asarray(x, float))])[0])
+
+
+def run_nes(base, evaluator, budget, seed, args):
+    cfg = NESConfig(budget=budget, seed=seed, sigma=args.sigma, lr=args.lr)
+    trainer = NESTrainer(base, evaluator, cfg)
+    plan = trainer.run()
+    curve = [(r["queries"], r["mean_waiting_time_s"]) for r in trainer.state.history]
+    return plan, curve
+
+
+def run_cmaes(base, evaluator, budget, seed, args):
+    import cma
+
+    geom = PlanGeometry.from_plan(base)
+    es = cma.CMAEvolutionStrategy(base.to_vector(), args.sigma * 2,
+                                  {"seed": seed + 1, "verbose": -9,
+                                   "bounds": [geom.lower.tolist(), geom.upper.tolist()]})
+    queries, gen, curve = 0, 0, []
+    while queries + es.popsize <= budget:
+        xs = es.ask()
+        plans = [to_plan(base, geom, x) for x in xs]
+        runs = evaluator.evaluate(plans, 2_000_000 * (seed + 1) + gen)
+        f = [r.metrics.waiting_time_s for r in runs]
+        es.tell(xs, f)
+        queries += len(xs)
+        gen += 1
+        curve.append((queries, float(np.mean(f))))
+    return to_plan(base, geom, es.result.xfavorite), curve
+
+
+def run_random(base, evaluator, budget, seed, args):
+    """Uniform cycles in the shared range, Dirichlet splits; the best single-seed member wins."""
+    geom = PlanGeometry.from_plan(base)
+    rng = np.random.default_rng(seed)
+    lo, hi = geom.cycle_range()
+    queries, gen, curve, best = 0, 0, [], (np.inf, None)
+    batch = 20
+    while queries + batch <= budget:
+        xs = []
+        for _ in range(batch):
+            cycle = rng.uniform(lo, min(hi, 200.0))
+            x = np.concatenate([rng.dirichlet(np.ones(len(range(s.start, s.stop)))) *
+                                (cycle - L) for s, L in zip(geom.slices, geom.lost_time_s)])
+            xs.append(geom.project(x, cycle))
+        plans = [to_plan(base, geom, x) for x in xs]
+        runs = evaluator.evaluate(plans, 3_000_000 * (seed + 1) + gen)
+        f = [r.metrics.waiting_time_s for r in runs]
+        i = int(np.argmin(f))
+        if f[i] < best[0]:
+            best = (f[i], plans[i])
+        queries += batch
+        gen += 1
+        curve.append((queries, float(best[0])))
+    return best[1], curve
+
+
+METHODS = {"nes": run_nes, "cmaes": run_cmaes, "random": run_random}
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--methods", nargs="+", default=list(METHODS), choices=list(METHODS))
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    p.add_argument("--budget", type=int, default=600)
+    p.add_argument("--sigma", type=float, default=3.0)
+    p.add_argument("--lr", type=float, default=15.0)
+    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--json", default="benchmarks/results/plan_search.json")
+    args = p.parse_args()
+
+    scenario = get_scenario("arterial5")
+    base = scenario.current_plan()
+    path = Path(args.json)
+    results = json.loads(path.read_text()) if path.exists() else {"runs": {}}
+    results.update({"command": " ".join(["python", *sys.argv]), "heldout_seeds": list(HELDOUT),
+                    "machine": f"{platform.platform()} | {platform.processor() or '?'} | "
+                               f"{__import__('os').cpu_count()} CPUs"})
+    if "current" not in results:
+        results["current"] = summarize(evaluate_plan(scenario, base, HELDOUT,
+                                                     workers=args.workers))
+    evaluator = make_evaluator("process", scenario, args.workers)
+    try:
+        for method in args.methods:
+            for seed in args.seeds:
+                key = f"{method}/{seed}/{args.budget}"
+                if key in results["runs"]:
+                    continue
+                t0 = time.time()
+                plan, curve = METHODS[method](base, evaluator, args.budget, seed, args)
+                held = summarize(evaluate_plan(scenario, plan, HELDOUT, workers=args.workers))
+                results["runs"][key] = {"method": method, "seed": seed, "budget": args.budget,
+                                        "wall_s": time.time() - t0, "plan": plan.greens,
+                                        "cycle_s": plan.shared_cycle_s, "heldout": held,
+                                        "curve": curve}
+                atomic_write_text(path, json.dumps(results, indent=1))
+                print(f"{key}: waiting {held['waiting_time_s']['mean']:.2f} s, cycle "
+                      f"{plan.shared_cycle_s} s, {time.time() - t0:.0f} s", flush=True)
+    finally:
+        evaluator.close()
+
+    cur = results["current"]["waiting_time_s"]["mean"]
+    print(f"\n| method | seeds | held-out waiting (s), mean ± std over seeds | vs current "
+          f"({cur:.1f} s) |\n|---|---|---|---|")
+    for method in METHODS:
+        rows = [r for r in results["runs"].values()
+                if r["method"] == method and r["budget"] == args.budget]
+        if rows:
+            w = np.array([r["heldout"]["waiting_time_s"]["mean"] for r in rows])
+            print(f"| {method} | {sorted(r['seed'] for r in rows)} | {w.mean():.2f} ± "
+                  f"{w.std():.2f} | {100 * (1 - w.mean() / cur):.1f}% lower |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
