@@ -79,6 +79,8 @@ class SimulationConfig:
     time_to_teleport_s: int = 300
     extra_args: tuple[str, ...] = ()
     backend: str = "libsumo"
+    warnings: bool = False
+    """SUMO's warnings (teleports, emergency braking) on stderr; errors always surface."""
 
     def command(self, binary: str = "sumo") -> list[str]:
         """The SUMO command line; plain ``sumo`` with it runs the same simulation."""
@@ -96,6 +98,8 @@ class SimulationConfig:
                     "--tripinfo-output.write-undeparted", "true"]
         if self.statistics_file:
             cmd += ["--statistic-output", self.statistics_file]
+        if not self.warnings:
+            cmd += ["--no-warnings", "true"]
         return cmd + list(self.extra_args)
 
 

@@ -9,6 +9,7 @@ half-written net.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import subprocess
@@ -113,6 +114,7 @@ class BundledScenario(Scenario):
         return ScenarioFiles(str(net), tuple(str(src / r) for r in self.route_file_names))
 
 
+@functools.lru_cache(maxsize=1)
 def _sumo_version() -> str:
     out = subprocess.run([sumo_binary("sumo"), "--version"], capture_output=True, text=True)
     return out.stdout.splitlines()[0] if out.stdout else "unknown"

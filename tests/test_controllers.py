@@ -1,0 +1,78 @@
+"""Baselines: Webster's formula on hand-made flows, its calibration run, SUMO actuated control."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tsc_env.controllers import run_actuated, webster_for_scenario, webster_plan
+from tsc_env.controllers.actuated import actuated_additional
+from tsc_env.controllers.webster import critical_ratios, measure_lane_flows, webster_cycle_s
+from tsc_env.network import IntersectionLayout, Link
+from tsc_env.plan import IntersectionProgram, Phase, SignalPlan
+
+
+def two_phase(tls: str, lanes: list[str], greens=(30, 30)) -> tuple[IntersectionProgram,
+                                                                      IntersectionLayout]:
+    """Lanes 0,1 served by green 1 ("GGrr"), lanes 2,3 by green 2 ("rrGG"); 3-s yellows."""
+    prog = IntersectionProgram(tls, (Phase("GGrr", greens[0]), Phase("yyrr", 3),
+                                     Phase("rrGG", greens[1]), Phase("rryy", 3)),
+                               (0, 2), (5, 5), (120, 120))
+    links = tuple(Link(i, ln, f"out_{ln}") for i, ln in enumerate(lanes))
+    lay = IntersectionLayout(tls, tuple(lanes), tuple(f"out_{ln}" for ln in lanes), links,
+                             {}, {})
+    return prog, lay
+
+
+def test_critical_ratios_are_max_flow_over_saturation():
+    prog, lay = two_phase("A", ["a", "b", "c", "d"])
+    y = critical_ratios(prog, lay, {"a": 360, "b": 540, "c": 180, "d": 720}, 1800)
+    np.testing.assert_allclose(y, [0.3, 0.4])
+
+
+def test_webster_cycle_and_splits_follow_the_formula():
+    """C = (1.5 L + 5) / (1 - Y); g_i = (C - L) y_i / Y, rounded keeping the sum."""
+    prog, lay = two_phase("A", ["a", "b", "c", "d"])
+    flows = {"a": 360, "b": 540, "c": 180, "d": 720}
+    plan = webster_plan(SignalPlan((prog,)), {"A": lay}, flows, 1800)
+    c = (1.5 * 6 + 5) / (1 - 0.7)
+    assert webster_cycle_s(6, 0.7) == pytest.approx(c)
+    assert plan.shared_cycle_s == round(c) == 47
+    g = np.array(plan["A"].greens_s)
+    np.testing.assert_allclose(g, (47 - 6) * np.array([0.3, 0.4]) / 0.7, atol=0.5)
+    assert g.sum() == 41
+
+
+def test_shared_webster_cycle_is_the_critical_intersections():
+    a, la = two_phase("A", ["a1", "a2", "a3", "a4"])
+    b, lb = two_phase("B", ["b1", "b2", "b3", "b4"])
+    flows = {"a1": 360, "a3": 360, "b1": 720, "b3": 540}  # Y_A = 0.4, Y_B = 0.7
+    plan = webster_plan(SignalPlan((a, b)), {"A": la, "B": lb}, flows, 1800)
+    assert plan.shared_cycle_s == round(webster_cycle_s(6, 0.7))
+    # A's greens split its own ratios (equal) on the shared cycle
+    assert abs(plan["A"].greens_s[0] - plan["A"].greens_s[1]) <= 1
+    assert plan["B"].greens_s[0] > plan["B"].greens_s[1]
+
+
+def test_oversaturated_intersection_gets_the_longest_cycle():
+    assert webster_cycle_s(10, 1.2, max_cycle_s=160) == 160
+
+
+def test_webster_on_arterial5_from_a_calibration_run(short_arterial5):
+    flows = measure_lane_flows(short_arterial5, seed=0)
+    base = short_arterial5.current_plan()
+    assert all(v >= 0 for v in flows.values()) and max(flows.values()) > 100
+    plan = webster_for_scenario(short_arterial5, seed=0)
+    assert plan.shared_cycle_s is not None
+    lo, hi = base.shared_cycle_range_s
+    assert lo <= plan.shared_cycle_s <= hi
+    for p in plan:
+        assert all(a <= g <= b for a, g, b in zip(p.min_green_s, p.greens_s, p.max_green_s))
+
+
+def test_actuated_runs_in_sumo(short_arterial5):
+    text = actuated_additional(short_arterial5.current_plan())
+    assert text.count('type="actuated"') == 5 and 'minDur="10"' in text
+    m = run_actuated(short_arterial5, seed=0)
+    assert m.inserted > 100 and m.waiting_time_s > 0
+    assert run_actuated(short_arterial5, seed=0) == m
