@@ -28,3 +28,12 @@ def test_evaluate_plan_example(tmp_path):
     plan = json.loads((tmp_path / "plan.json").read_text())
     assert plan["format"] == "tsc-plan/1"
     assert (tmp_path / "plan.add.xml").read_text().count("<tlLogic") == 5
+
+
+def test_numpy_policy_example():
+    assert "EpisodeMetrics(" in run("numpy_policy.py")
+
+
+def test_torchrl_policy_example():
+    out = run("torchrl_policy.py", "--cycles", "13")
+    assert "episode ends at steps: [11]" in out

@@ -6,6 +6,7 @@ on the base install; algorithm commands import their modules when they run.
     tsc scenarios
     tsc evaluate --scenario arterial5 --plan current --seeds 0 1 2 [--json] [--workers N]
     tsc nes --scenario arterial5 --budget 600 --workers 2 --out runs/nes
+    tsc bench --scenarios arterial5 cologne8 --controllers current webster --seeds 0 1 2
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
@@ -109,6 +111,21 @@ def cmd_nes(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bench(args: argparse.Namespace) -> int:
+    from tsc_env.bench import run_bench
+
+    total = len(args.scenarios) * len(args.controllers) * len(args.seeds)
+    with Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
+                  TimeElapsedColumn(), console=console) as bar:
+        task = bar.add_task("bench episodes", total=total)
+        summary = run_bench(args.scenarios, args.controllers, args.seeds, args.out,
+                            workers=args.workers,
+                            progress=lambda key: bar.update(task, advance=1, description=key))
+    Console().print((Path(args.out) / "table.md").read_text())
+    console.print(f"{len(summary['rows'])} rows; tables, JSON and plot in {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tsc", description="Traffic-signal control over SUMO.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -124,6 +141,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.set_defaults(func=cmd_evaluate)
+
+    p = sub.add_parser("bench", help="controllers/agents on scenarios x seeds -> tables, plot")
+    p.add_argument("--scenarios", nargs="+", default=["arterial5"],
+                   help="names (tsc scenarios) or .sumocfg paths")
+    p.add_argument("--controllers", nargs="+", default=["current", "webster", "max-pressure",
+                                                        "actuated", "random"],
+                   help="current, webster, max-pressure, actuated, random, plan:PATH, "
+                        "module:callable (callable(env) -> policy)")
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--out", default="runs/bench")
+    p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("nes", help="optimize the fixed-time plan with NES (resumes from --out)")
     p.add_argument("--scenario", default="arterial5")

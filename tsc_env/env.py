@@ -37,6 +37,9 @@ Arguments of :class:`CycleSignalEnv`:
 ``reward``        ``"global"``, ``"local"`` or ``f(agent, r_local, r_global, info)``
 ``observation``   ``"default"``, ``"queue"``, an ObservationFunction or ``f(reading, spec)``
 ``record_trace``  put the cycle's per-sampling-step data in ``infos[agent]["trace"]``
+``infos``         ``"full"`` (default) or ``"numeric"``: only the fixed numeric keys below, at reset
+                  and every step (for frameworks that build specs from the reset infos, such as
+                  TorchRL's ``PettingZooWrapper``); metrics stay in ``env.episode_metrics``
 ``junction_waiting`` count vehicles halted inside junctions (internal lanes) in the global
                   reward too (exact network-wide waiting; reads 3x the edges every second)
 ``warmup_s``      override the scenario's warm-up (seconds)
@@ -46,7 +49,8 @@ Arguments of :class:`CycleSignalEnv`:
 
 ``infos[agent]`` after every step: ``greens`` (executed, seconds), ``cycle_s``, ``time_s`` (the
 cycle's start), ``reward_local``, ``reward_global``; with ``record_trace`` also ``trace``; after
-the last step also ``episode`` (:mod:`tsc_env.metrics`, from SUMO's tripinfo).
+the last step also ``episode`` (:mod:`tsc_env.metrics`, from SUMO's tripinfo). ``reset`` gives the
+same numeric keys (the base plan's greens, zero rewards).
 """
 
 from __future__ import annotations
@@ -65,7 +69,7 @@ from pettingzoo import ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
 from tsc_env.metrics import EpisodeMetrics, episode_metrics
-from tsc_env.network import lane_edge, network_edges, read_layouts
+from tsc_env.network import green_movements, lane_edge, network_edges, read_layouts
 from tsc_env.observations import AgentSpec, ObservationFunction, Reading, make_observation
 from tsc_env.plan import IntersectionProgram, PlanError, SignalPlan
 from tsc_env.rewards import RewardFn, cycle_reward, resolve_reward
@@ -102,6 +106,7 @@ class CycleSignalEnv(ParallelEnv):
         observation: str | ObservationFunction | Callable = "default",
         record_trace: bool = False,
         junction_waiting: bool = False,
+        infos: str = "full",
         warmup_s: int | None = None,
         seed: int | None = None,
         backend: str = "libsumo",
@@ -137,6 +142,9 @@ class CycleSignalEnv(ParallelEnv):
         self._reward_fn = resolve_reward(reward)
         self._observe = make_observation(observation)
         self.record_trace = bool(record_trace)
+        if infos not in ("full", "numeric"):
+            raise ValueError(f"infos={infos!r}; valid: 'full', 'numeric'")
+        self.infos_mode = infos
         self.backend = backend
         self.render_mode = None
 
@@ -150,7 +158,8 @@ class CycleSignalEnv(ParallelEnv):
                 prog.tls_id, lay.incoming_lanes,
                 np.array([lay.lane_speed_mps[ln] for ln in lay.incoming_lanes], np.float32),
                 prog.n_greens, np.asarray(prog.min_green_s, np.float32),
-                np.asarray(prog.max_green_s, np.float32))
+                np.asarray(prog.max_green_s, np.float32), lay.outgoing_lanes,
+                green_movements(prog, lay))
         self.observation_spaces = {a: self._observe.space(s) for a, s in self.specs.items()}
         self.action_spaces = {
             a: spaces.Box(s.min_green_s, s.max_green_s, dtype=np.float32)
@@ -162,6 +171,11 @@ class CycleSignalEnv(ParallelEnv):
         starts = np.cumsum([0, *counts])
         self._slices = {a: slice(int(s), int(s) + c)
                         for a, s, c in zip(self.possible_agents, starts, counts)}
+        self._out_lanes = [ln for a in self.possible_agents for ln in self.specs[a].outgoing_lanes]
+        counts = [len(self.specs[a].outgoing_lanes) for a in self.possible_agents]
+        starts = np.cumsum([0, *counts])
+        self._out_slices = {a: slice(int(s), int(s) + c)
+                            for a, s, c in zip(self.possible_agents, starts, counts)}
         # Edges read every second for the rewards: local = an agent's incoming edges, global =
         # every road edge (plus junction-internal edges with junction_waiting=True).
         self.junction_waiting = bool(junction_waiting)
@@ -221,7 +235,9 @@ class CycleSignalEnv(ParallelEnv):
         self._done = False
         lanes = self._read_lanes()
         obs = {a: self._observation(a, lanes) for a in self.agents}
-        infos = {a: {"time_s": self._time, "cycle_s": self.cycle_s} for a in self.agents}
+        infos = {a: {"greens": self._last_greens[a].copy(), "cycle_s": self.cycle_s,
+                     "time_s": self._time, "reward_local": 0.0, "reward_global": 0.0}
+                 for a in self.agents}
         return obs, infos
 
     def step(self, actions: Mapping[str, Any]):
@@ -267,10 +283,10 @@ class CycleSignalEnv(ParallelEnv):
             r_local = cycle_reward(per_agent[a].sum(), C, d)
             info = {"greens": np.asarray(programs[a].greens_s, np.float32), "cycle_s": C,
                     "time_s": t0, "reward_local": r_local, "reward_global": r_global}
-            if self.record_trace:
+            if self.record_trace and self.infos_mode == "full":
                 info["trace"] = self._trace(a, programs[a], trace_obs[a], per_agent[a],
                                             global_wait, t0)
-            if truncated:
+            if truncated and self.infos_mode == "full":
                 info["episode"] = self._metrics.to_dict()
             rewards[a] = float(self._reward_fn(a, r_local, r_global, info))
             obs[a] = self._observation(a, lanes)
@@ -342,7 +358,10 @@ class CycleSignalEnv(ParallelEnv):
     def _read_lanes(self) -> dict[str, np.ndarray]:
         """The observed lanes' queue, vehicles, mean speed and waiting, read now."""
         arr = self._sim.read_lanes(self._lanes)
-        return {"queue": arr[:, 0], "vehicles": arr[:, 1], "speed": arr[:, 2], "waiting": arr[:, 3]}
+        out = {"queue": arr[:, 0], "vehicles": arr[:, 1], "speed": arr[:, 2], "waiting": arr[:, 3]}
+        if self._observe.needs_outgoing:
+            out["out_vehicles"] = self._sim.read_lanes(self._out_lanes)[:, 1]
+        return out
 
     def _observation(self, agent: str, lanes: Mapping[str, np.ndarray], *,
                      cycle_time_s: int = 0) -> np.ndarray:
@@ -351,7 +370,9 @@ class CycleSignalEnv(ParallelEnv):
         sc = self.scenario
         reading = Reading(lanes["queue"][s], lanes["vehicles"][s], lanes["speed"][s],
                           lanes["waiting"][s], self._last_greens[agent], self._last_cycle[agent],
-                          float(np.clip((t - sc.begin_s) / (sc.end_s - sc.begin_s), 0.0, 1.0)))
+                          float(np.clip((t - sc.begin_s) / (sc.end_s - sc.begin_s), 0.0, 1.0)),
+                          out_vehicles=(lanes["out_vehicles"][self._out_slices[agent]]
+                                        if "out_vehicles" in lanes else None))
         return self._observe(reading, spec)
 
     def _trace(self, agent: str, prog: IntersectionProgram, obs: list[np.ndarray],

@@ -162,3 +162,17 @@ def network_edges(net_file: str | os.PathLike, internal: bool = False) -> list[s
 def lane_edge(lane_id: str) -> str:
     """The edge a lane belongs to (SUMO lane ids are ``<edge>_<index>``)."""
     return lane_id.rsplit("_", 1)[0]
+
+
+def green_movements(program: IntersectionProgram,
+                    layout: IntersectionLayout) -> tuple[tuple[tuple[int, int], ...], ...]:
+    """Per green of ``program``: (incoming lane index, outgoing lane index) of every movement
+    with right of way (``G`` or ``g``) in that phase, indices into the layout's lane tuples."""
+    lin = {ln: i for i, ln in enumerate(layout.incoming_lanes)}
+    lout = {ln: i for i, ln in enumerate(layout.outgoing_lanes)}
+    out = []
+    for k in program.green_indices:
+        state = program.phases[k].state
+        out.append(tuple((lin[link.in_lane], lout[link.out_lane]) for link in layout.links
+                         if link.index < len(state) and state[link.index] in "Gg"))
+    return tuple(out)

@@ -13,6 +13,8 @@ name        per agent vector (in order)                                         
             limit, mean accumulated waiting (s); then last greens / C; then time
             fraction of the episode
 ``queue``   per incoming lane: queue; then last greens / C; then time fraction         L + n + 1
+``pressure`` per green: sum over its movements of vehicles in - vehicles out; then      2 n + 1
+            last greens / C; then time fraction (max-pressure control reads it)
 =========== ======================================================================= ===========
 
 A custom observation is any callable ``f(reading, spec) -> np.ndarray``; its space is a ``Box``
@@ -42,6 +44,9 @@ class AgentSpec:
     n_greens: int
     min_green_s: np.ndarray
     max_green_s: np.ndarray
+    outgoing_lanes: tuple[str, ...] = ()
+    green_links: tuple[tuple[tuple[int, int], ...], ...] = ()
+    """Per green, the (incoming lane index, outgoing lane index) of each movement it serves."""
 
 
 @dataclass
@@ -67,6 +72,8 @@ class Reading:
     cycle_s: float
     time_fraction: float
     missing: bool = False
+    out_vehicles: np.ndarray | None = None
+    """Vehicles per outgoing lane (read only for observations with ``needs_outgoing``)."""
 
     @classmethod
     def empty(cls, spec: AgentSpec) -> Reading:
@@ -74,13 +81,16 @@ class Reading:
         zeros = np.zeros(n, dtype=np.float32)
         greens = (spec.min_green_s + spec.max_green_s) / 2
         return cls(zeros, zeros, spec.lane_speed_mps.astype(np.float32), zeros, greens,
-                   float(greens.sum()), 0.0)
+                   float(greens.sum()), 0.0,
+                   out_vehicles=np.zeros(len(spec.outgoing_lanes), np.float32))
 
 
 class ObservationFunction:
     """Base class: ``space(spec)`` gives the Box, ``__call__(reading, spec)`` the vector."""
 
     name = "custom"
+    needs_outgoing = False
+    """Set to True when the function reads ``reading.out_vehicles``."""
 
     def space(self, spec: AgentSpec) -> spaces.Box:
         shape = np.asarray(self(Reading.empty(spec), spec)).shape
@@ -129,6 +139,31 @@ class QueueObservation(ObservationFunction):
         return np.concatenate([np.asarray(reading.queue, np.float32), *_tail(reading)])
 
 
+def phase_pressures(reading: Reading, spec: AgentSpec) -> np.ndarray:
+    """Max-pressure's phase pressures: per green, sum over its movements of (vehicles on the
+    incoming lane - vehicles on the outgoing lane)."""
+    out = reading.out_vehicles if reading.out_vehicles is not None else np.zeros(0)
+    return np.array([sum(float(reading.vehicles[i]) - float(out[o]) for i, o in links)
+                     for links in spec.green_links], np.float32)
+
+
+class PressureObservation(ObservationFunction):
+    """Pressure per green phase; last greens / C; time fraction (for max-pressure control)."""
+
+    name = "pressure"
+    needs_outgoing = True
+
+    def space(self, spec: AgentSpec) -> spaces.Box:
+        low = np.concatenate([np.full(spec.n_greens, -np.inf, np.float32),
+                              np.zeros(spec.n_greens + 1, np.float32)])
+        high = np.concatenate([np.full(spec.n_greens, np.inf, np.float32),
+                               np.ones(spec.n_greens + 1, np.float32)])
+        return spaces.Box(low, high, dtype=np.float32)
+
+    def __call__(self, reading: Reading, spec: AgentSpec) -> np.ndarray:
+        return np.concatenate([phase_pressures(reading, spec), *_tail(reading)])
+
+
 class CallableObservation(ObservationFunction):
     """Wraps a user function ``f(reading, spec) -> array``."""
 
@@ -143,6 +178,7 @@ class CallableObservation(ObservationFunction):
 OBSERVATIONS: dict[str, type[ObservationFunction]] = {
     "default": DefaultObservation,
     "queue": QueueObservation,
+    "pressure": PressureObservation,
 }
 
 

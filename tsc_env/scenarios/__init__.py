@@ -4,23 +4,27 @@ from __future__ import annotations
 
 from tsc_env.scenarios.arterial5 import ARTERIAL5
 from tsc_env.scenarios.base import BundledScenario, Scenario, ScenarioFiles, cache_dir
+from tsc_env.scenarios.files import FileScenario, scenario_from_files
+from tsc_env.scenarios.resco import RESCO_SCENARIOS, RescoScenario
 
-SCENARIOS: dict[str, Scenario] = {s.name: s for s in (ARTERIAL5,)}
+SCENARIOS: dict[str, Scenario] = {s.name: s for s in (ARTERIAL5, *RESCO_SCENARIOS)}
 
 
 def get_scenario(name: str | Scenario) -> Scenario:
-    """A scenario by name (or the scenario itself)."""
+    """A scenario by name, a ``.sumocfg`` path, or the scenario itself."""
     if isinstance(name, Scenario):
         return name
-    try:
+    if name in SCENARIOS:
         return SCENARIOS[name]
-    except KeyError:
-        raise ValueError(f"unknown scenario {name!r}; known: {sorted(SCENARIOS)}") from None
+    if str(name).endswith(".sumocfg"):
+        return FileScenario.from_sumocfg(name)
+    raise ValueError(f"unknown scenario {name!r}; known: {sorted(SCENARIOS)} or a path to a "
+                     ".sumocfg")
 
 
 def list_scenarios() -> list[Scenario]:
     return list(SCENARIOS.values())
 
 
-__all__ = ["SCENARIOS", "BundledScenario", "Scenario", "ScenarioFiles", "cache_dir",
-           "get_scenario", "list_scenarios"]
+__all__ = ["SCENARIOS", "BundledScenario", "FileScenario", "RescoScenario", "Scenario",
+           "ScenarioFiles", "cache_dir", "get_scenario", "list_scenarios", "scenario_from_files"]

@@ -1,0 +1,119 @@
+"""A user's own model (built here with netgenerate + randomTrips) through evaluate and bench;
+baseline policies; third-party agents as module:callable."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tsc_algos.cli import main
+from tsc_env import CycleSignalEnv
+from tsc_env.controllers.policies import MaxPressurePolicy, RandomPolicy, get_controller
+from tsc_env.scenarios import FileScenario, get_scenario
+from tsc_env.simulation import sumo_binary, sumo_home
+
+
+@pytest.fixture(scope="module")
+def user_model(tmp_path_factory) -> Path:
+    """A 2x2 signalized grid with 10 minutes of seeded random trips, and its .sumocfg."""
+    d = tmp_path_factory.mktemp("user_model")
+    subprocess.run([sumo_binary("netgenerate"), "--grid", "--grid.number", "2",
+                    "--grid.length", "200", "--grid.attach-length", "150",
+                    "--default-junction-type", "traffic_light", "--tls.default-type", "static",
+                    "-o", str(d / "grid.net.xml")], check=True, capture_output=True)
+    subprocess.run([sys.executable, str(Path(sumo_home()) / "tools" / "randomTrips.py"),
+                    "-n", str(d / "grid.net.xml"), "-o", str(d / "grid.rou.xml"), "-b", "0",
+                    "-e", "600", "-p", "2.5", "--seed", "1", "--fringe-factor", "10",
+                    "--validate"], check=True, capture_output=True)
+    (d / "grid.sumocfg").write_text(
+        "<configuration><input><net-file value=\"grid.net.xml\"/>"
+        "<route-files value=\"grid.rou.xml\"/></input>"
+        "<time><begin value=\"0\"/><end value=\"600\"/></time></configuration>")
+    return d / "grid.sumocfg"
+
+
+def test_sumocfg_scenario_runs_in_the_env(user_model):
+    sc = get_scenario(str(user_model))
+    assert isinstance(sc, FileScenario) and (sc.begin_s, sc.end_s) == (0, 600)
+    env = CycleSignalEnv(sc)
+    env.reset(seed=0)
+    assert {"A0", "A1", "B0", "B1"} <= set(env.possible_agents)
+    while env.agents:
+        _, _, _, _, infos = env.step({a: env.action_space(a).sample() for a in env.agents})
+    assert next(iter(infos.values()))["episode"]["inserted"] > 50
+    env.close()
+
+
+def test_sumocfg_through_evaluate_and_bench(user_model, tmp_path, capsys):
+    assert main(["evaluate", "--scenario", str(user_model), "--seeds", "0", "--json"]) == 0
+    ev = json.loads(capsys.readouterr().out)
+    out = tmp_path / "bench"
+    assert main(["bench", "--scenarios", str(user_model), "--controllers", "current", "random",
+                 "max-pressure", "--seeds", "0", "1", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    rows = {r["controller"]: r for r in summary["rows"]}
+    assert set(rows) == {"current", "random", "max-pressure"}
+    assert rows["current"]["seeds"] == [0, 1]
+    # bench's current plan on seed 0 is the same episode as evaluate's
+    episodes = json.loads((out / "results.json").read_text())["episodes"]
+    seed0 = episodes[f"{user_model}|current|0"]
+    assert seed0["waiting_time_s"] == ev["runs"][0]["waiting_time_s"]
+    for name in ("table.md", "table.csv", "waiting_time.png"):
+        assert (out / name).exists()
+    # resuming: nothing left to run, same table
+    before = (out / "table.md").read_text()
+    assert main(["bench", "--scenarios", str(user_model), "--controllers", "current", "random",
+                 "max-pressure", "--seeds", "0", "1", "--out", str(out)]) == 0
+    assert (out / "table.md").read_text() == before
+
+
+def numpy_agent(env):
+    """A third-party agent for the test: equal splits of the shared cycle."""
+    def policy(obs):
+        return {a: np.full(env.action_space(a).shape,
+                           (env.cycle_s - env.base_plan[a].lost_time_s) / env.specs[a].n_greens)
+                for a in obs}
+    return policy
+
+
+def test_third_party_agent_by_module_callable(user_model, tmp_path):
+    sys.path.insert(0, str(Path(__file__).parent))
+    try:
+        ctrl = get_controller("test_bench:numpy_agent")
+        assert ctrl.make_policy is numpy_agent or ctrl.make_policy.__name__ == "numpy_agent"
+    finally:
+        sys.path.remove(str(Path(__file__).parent))
+    with pytest.raises(ValueError, match="cannot load 'nope'"):
+        get_controller("tsc_env:nope")
+    with pytest.raises(ValueError, match="unknown controller 'fancy'"):
+        get_controller("fancy")
+
+
+def test_max_pressure_gives_the_higher_pressure_phase_more_green(short_arterial5):
+    env = CycleSignalEnv(short_arterial5, observation="pressure")
+    policy = MaxPressurePolicy(env)
+    n = env.specs["J3"].n_greens
+    obs = np.zeros(env.observation_space("J3").shape, np.float32)
+    obs[:n] = [30.0, 10.0]
+    g = policy({"J3": obs})["J3"]
+    assert g[0] > g[1]
+    assert g.sum() + env.base_plan["J3"].lost_time_s == pytest.approx(env.cycle_s)
+    obs[:n] = [5.0, 40.0]
+    g2 = policy({"J3": obs})["J3"]
+    assert g2[1] > g2[0]
+
+
+def test_random_policy_is_seeded_and_in_bounds(short_arterial5):
+    env = CycleSignalEnv(short_arterial5)
+    p = RandomPolicy(env, seed=3)
+    a1 = p({a: None for a in env.possible_agents})
+    p.reset()
+    a2 = p({a: None for a in env.possible_agents})
+    for a in env.possible_agents:
+        np.testing.assert_array_equal(a1[a], a2[a])
+        assert env.action_space(a).contains(a1[a])
