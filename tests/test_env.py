@@ -102,15 +102,15 @@ def test_exported_plan_reproduces_env_metrics(tmp_path):
 def test_timing_audit_second_by_second(short_arterial5, monkeypatch):
     """Record every light's state each simulated second; check greens, transitions and cycles."""
     states: dict[int, dict[str, str]] = {}
-    original = Simulation.step
+    original = Simulation.accumulate_edge_halting
 
-    def recording_step(self, until_s=None):
-        original(self, until_s)
-        if until_s is None:  # the state in force during the second just simulated
+    def recording(self, seconds, edge_ids, out):
+        for _ in range(seconds):  # one second at a time, then the state in force during it
+            original(self, 1, edge_ids, out)
             t = self.time_s - 1
             states[t] = {tl: self.signal_state(tl) for tl in env.possible_agents}
 
-    monkeypatch.setattr(Simulation, "step", recording_step)
+    monkeypatch.setattr(Simulation, "accumulate_edge_halting", recording)
     env = CycleSignalEnv(short_arterial5, cycle_s=130)
     rng = np.random.default_rng(7)
     env.reset(seed=0)

@@ -253,19 +253,15 @@ class CycleSignalEnv(ParallelEnv):
             sim.install_cycle(prog)
 
         n_steps = -(-C // d)
-        edges, n_edges = self._edges, len(self._edges)
-        wait = np.zeros((n_steps, n_edges), np.float64)  # halted vehicle-seconds per edge
+        edges = self._edges
+        wait = np.zeros((n_steps, len(edges)), np.float64)  # halted vehicle-seconds per edge
         trace_obs: dict[str, list[np.ndarray]] = {a: [] for a in self.agents}
         for k in range(n_steps):
             if self.record_trace:
                 lanes = self._read_lanes()
                 for a in self.agents:
                     trace_obs[a].append(self._observation(a, lanes, cycle_time_s=k * d))
-            row = wait[k]
-            for _ in range(min(d, C - k * d)):
-                sim.step()
-                res = sim.edge_results()
-                row += np.fromiter((res[e][LANE_QUEUE] for e in edges), np.float64, n_edges)
+            sim.accumulate_edge_halting(min(d, C - k * d), edges, wait[k])
         self._time = sim.time_s
 
         for a, prog in programs.items():

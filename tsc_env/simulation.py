@@ -220,6 +220,20 @@ class Simulation:
         except Exception as exc:
             self._fail(exc, "during a simulation step")
 
+    def accumulate_edge_halting(self, seconds: int, edge_ids: Sequence[str],
+                                out: np.ndarray) -> None:
+        """Simulate ``seconds`` one by one, adding each second's halted vehicles per edge to
+        ``out`` (vehicle-seconds). The edges must be subscribed with ``LANE_QUEUE``."""
+        step, read = self.conn.simulationStep, self.conn.edge.getAllSubscriptionResults
+        n = len(edge_ids)
+        try:
+            for _ in range(seconds):
+                step()
+                res = read()
+                out += np.fromiter((res[e][LANE_QUEUE] for e in edge_ids), np.float64, n)
+        except Exception as exc:
+            self._fail(exc, "during a simulation step")
+
     def _fail(self, exc: BaseException, what: str) -> None:
         msg = str(exc) or repr(exc)
         with contextlib.suppress(Exception):
