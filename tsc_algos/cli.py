@@ -7,6 +7,7 @@ on the base install; algorithm commands import their modules when they run.
     tsc evaluate --scenario arterial5 --plan current --seeds 0 1 2 [--json] [--workers N]
     tsc nes --scenario arterial5 --budget 600 --workers 2 --out runs/nes
     tsc bench --scenarios arterial5 cologne8 --controllers current webster --seeds 0 1 2
+    tsc data info runs/nes/dataset
 """
 
 from __future__ import annotations
@@ -103,7 +104,8 @@ def cmd_nes(args: argparse.Namespace) -> int:
 
         summary = run_nes(scenario, args.out, config, base_plan=_load_plan(args.plan, scenario),
                           evaluator=evaluator, workers=args.workers,
-                          ray_address=args.ray_address, on_generation=advance)
+                          ray_address=args.ray_address, on_generation=advance,
+                          record=not args.no_record)
     cur, nes = summary["current"]["waiting_time_s"], summary["nes"]["waiting_time_s"]
     console.print(f"held-out seeds {summary['heldout_seeds']}: waiting {cur['mean']:.1f} s "
                   f"(base plan) -> {nes['mean']:.1f} s (NES), "
@@ -123,6 +125,29 @@ def cmd_bench(args: argparse.Namespace) -> int:
                             progress=lambda key: bar.update(task, advance=1, description=key))
     Console().print((Path(args.out) / "table.md").read_text())
     console.print(f"{len(summary['rows'])} rows; tables, JSON and plot in {args.out}")
+    return 0
+
+
+def cmd_data_info(args: argparse.Namespace) -> int:
+    from tsc_algos.data.dataset import OfflineDataset
+
+    summary = OfflineDataset.open(args.path).summary()
+    if args.json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    table = Table(title=f"dataset {summary['root']}")
+    table.add_column("field")
+    table.add_column("value")
+    for key in ("scenario", "agents", "n_greens", "episodes", "transitions", "sources",
+                "cycle_s"):
+        table.add_row(key, str(summary[key]))
+    g = summary["reward_global"]
+    table.add_row("reward_global", f"mean {g['mean']:.1f}, std {g['std']:.1f}, "
+                                   f"median {g['median']:.1f}, [{g['min']:.1f}, {g['max']:.1f}]")
+    for a, r in summary["reward_local"].items():
+        table.add_row(f"reward_local {a}", f"mean {r['mean']:.1f}, median {r['median']:.1f}, "
+                                           f"[{r['min']:.1f}, {r['max']:.1f}]")
+    Console().print(table)
     return 0
 
 
@@ -154,6 +179,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="runs/bench")
     p.set_defaults(func=cmd_bench)
 
+    p = sub.add_parser("data", help="offline datasets")
+    data_sub = p.add_subparsers(dest="data_command", required=True)
+    q = data_sub.add_parser("info", help="transitions, agents, plans, reward statistics")
+    q.add_argument("path")
+    q.add_argument("--json", action="store_true")
+    q.set_defaults(func=cmd_data_info)
+
     p = sub.add_parser("nes", help="optimize the fixed-time plan with NES (resumes from --out)")
     p.add_argument("--scenario", default="arterial5")
     p.add_argument("--plan", default="current", help="starting plan: 'current' or a JSON file")
@@ -170,6 +202,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--ray", action="store_true", help="evaluate with a local Ray")
     p.add_argument("--ray-address", default=None, help="join an existing Ray cluster")
+    p.add_argument("--no-record", action="store_true",
+                   help="do not record the queries into OUT/dataset")
     p.add_argument("--out", default="runs/nes")
     p.set_defaults(func=cmd_nes)
     return parser
@@ -179,7 +213,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ValueError, FileNotFoundError, RuntimeError) as exc:
+    except (ValueError, FileNotFoundError, RuntimeError, ModuleNotFoundError) as exc:
         console.print(f"[red]error:[/red] {exc}")
         return 2
 

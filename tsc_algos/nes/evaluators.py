@@ -29,24 +29,40 @@ from tsc_env.scenarios import Scenario, get_scenario
 
 
 class Evaluator(Protocol):
-    def evaluate(self, plans: Sequence[SignalPlan], seed: int) -> list[PlanRun]: ...
+    def evaluate(self, plans: Sequence[SignalPlan], seed: int,
+                 record: Sequence[tuple[str, int]] | None = None) -> list[PlanRun]: ...
 
     def close(self) -> None: ...
 
 
-def _query(scenario: Scenario, plan_json: str, seed: int, env_kwargs: dict) -> PlanRun:
+def _query(scenario: Scenario, plan_json: str, seed: int, env_kwargs: dict,
+           record_root: str | None = None, record: tuple[str, int] | None = None) -> PlanRun:
+    """One query; with ``record`` = (chunk id, episode) its cycles and traces are written to the
+    dataset at ``record_root`` (atomically; an existing chunk is kept)."""
+    if record_root is not None and record is not None:
+        from tsc_algos.data.collect import record_plan_episode
+
+        return record_plan_episode(record_root, record[0], scenario, plan_json, seed, record[1],
+                                   env_kwargs)
     return run_plan(scenario, SignalPlan.from_json(plan_json), seed, **env_kwargs)
+
+
+def _records(plans, record):
+    return list(record) if record is not None else [None] * len(plans)
 
 
 class SequentialEvaluator:
     """Runs each query in this process, one after the other."""
 
-    def __init__(self, scenario: str | Scenario, **env_kwargs):
+    def __init__(self, scenario: str | Scenario, record_root: str | None = None, **env_kwargs):
         self.scenario = get_scenario(scenario)
+        self.record_root = record_root
         self.env_kwargs = env_kwargs
 
-    def evaluate(self, plans: Sequence[SignalPlan], seed: int) -> list[PlanRun]:
-        return [run_plan(self.scenario, p, seed, **self.env_kwargs) for p in plans]
+    def evaluate(self, plans: Sequence[SignalPlan], seed: int,
+                 record: Sequence[tuple[str, int]] | None = None) -> list[PlanRun]:
+        return [_query(self.scenario, p.to_json(), seed, self.env_kwargs, self.record_root, r)
+                for p, r in zip(plans, _records(plans, record))]
 
     def close(self) -> None:
         pass
@@ -56,8 +72,9 @@ class ProcessPoolEvaluator:
     """A pool of worker processes (spawn), rebuilt and retried when a worker dies."""
 
     def __init__(self, scenario: str | Scenario, workers: int | None = None, *,
-                 max_retries: int = 3, **env_kwargs):
+                 max_retries: int = 3, record_root: str | None = None, **env_kwargs):
         self.scenario = get_scenario(scenario)
+        self.record_root = record_root
         self.workers = workers or default_workers()
         self.max_retries = max_retries
         self.env_kwargs = env_kwargs
@@ -69,13 +86,16 @@ class ProcessPoolEvaluator:
             self._pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("spawn"))
         return self._pool
 
-    def evaluate(self, plans: Sequence[SignalPlan], seed: int) -> list[PlanRun]:
+    def evaluate(self, plans: Sequence[SignalPlan], seed: int,
+                 record: Sequence[tuple[str, int]] | None = None) -> list[PlanRun]:
         payload = [p.to_json() for p in plans]
+        recs = _records(plans, record)
         results: dict[int, PlanRun] = {}
         for attempt in range(self.max_retries + 1):
             pool = self._get_pool()
             todo = [i for i in range(len(plans)) if i not in results]
-            futures = {i: pool.submit(_query, self.scenario, payload[i], seed, self.env_kwargs)
+            futures = {i: pool.submit(_query, self.scenario, payload[i], seed, self.env_kwargs,
+                                      self.record_root, recs[i])
                        for i in todo}
             broken = False
             for i, fut in futures.items():
@@ -104,10 +124,12 @@ class RayEvaluator:
     """Ray tasks, on an existing cluster (``address``) or a local Ray of ``workers`` CPUs."""
 
     def __init__(self, scenario: str | Scenario, workers: int | None = None, *,
-                 address: str | None = None, max_retries: int = 3, **env_kwargs):
+                 address: str | None = None, max_retries: int = 3,
+                 record_root: str | None = None, **env_kwargs):
         import ray
 
         self.scenario = get_scenario(scenario)
+        self.record_root = record_root
         self.env_kwargs = env_kwargs
         self._started_ray = not ray.is_initialized()
         if self._started_ray:
@@ -118,11 +140,13 @@ class RayEvaluator:
                          log_to_driver=False)
         self._remote = ray.remote(num_cpus=1, max_retries=max_retries)(_query)
 
-    def evaluate(self, plans: Sequence[SignalPlan], seed: int) -> list[PlanRun]:
+    def evaluate(self, plans: Sequence[SignalPlan], seed: int,
+                 record: Sequence[tuple[str, int]] | None = None) -> list[PlanRun]:
         import ray
 
-        refs = [self._remote.remote(self.scenario, p.to_json(), seed, self.env_kwargs)
-                for p in plans]
+        refs = [self._remote.remote(self.scenario, p.to_json(), seed, self.env_kwargs,
+                                    self.record_root, r)
+                for p, r in zip(plans, _records(plans, record))]
         return list(ray.get(refs))
 
     def close(self) -> None:
@@ -133,12 +157,15 @@ class RayEvaluator:
 
 
 def make_evaluator(kind: str, scenario: str | Scenario, workers: int | None = None,
-                   ray_address: str | None = None, **env_kwargs) -> Evaluator:
-    """``"sequential"``, ``"process"`` (default) or ``"ray"``."""
+                   ray_address: str | None = None, record_root: str | None = None,
+                   **env_kwargs) -> Evaluator:
+    """``"sequential"``, ``"process"`` (default) or ``"ray"``; with ``record_root`` every query
+    given a chunk id is recorded into that dataset."""
     if kind == "sequential":
-        return SequentialEvaluator(scenario, **env_kwargs)
+        return SequentialEvaluator(scenario, record_root=record_root, **env_kwargs)
     if kind == "process":
-        return ProcessPoolEvaluator(scenario, workers, **env_kwargs)
+        return ProcessPoolEvaluator(scenario, workers, record_root=record_root, **env_kwargs)
     if kind == "ray":
-        return RayEvaluator(scenario, workers, address=ray_address, **env_kwargs)
+        return RayEvaluator(scenario, workers, address=ray_address, record_root=record_root,
+                            **env_kwargs)
     raise ValueError(f"evaluator={kind!r}; valid: 'sequential', 'process', 'ray'")

@@ -2,7 +2,8 @@
 
 Writes into ``out_dir``: ``checkpoint.json`` (atomic, every generation; a rerun resumes from it),
 ``plan.json`` and ``plan.add.xml`` (the final plan; plain ``sumo -a plan.add.xml`` runs it),
-``log/`` (TorchRL CSV logger, TensorBoard too when installed), ``figures/`` (the paper's three:
+``dataset/`` (every query's cycles and traces, :mod:`tsc_algos.data`), ``log/`` (TorchRL CSV
+logger, TensorBoard too when installed), ``figures/`` (the paper's three:
 waiting time vs queries, cycle length vs queries, phase ratios of intersection 1 against waiting
 time) and ``summary.json`` (held-out evaluation of the current and the final plan).
 """
@@ -38,7 +39,7 @@ def _logger(out_dir: Path):
 def run_nes(scenario: str | Scenario, out_dir: str | Path, config: NESConfig, *,
             base_plan: SignalPlan | None = None, evaluator: str = "process",
             workers: int | None = None, ray_address: str | None = None,
-            on_generation: Callable[[dict], None] | None = None) -> dict:
+            on_generation: Callable[[dict], None] | None = None, record: bool = True) -> dict:
     """Run (or resume) NES; write plan, figures, logs and a held-out summary. Returns it."""
     scenario = get_scenario(scenario)
     out = Path(out_dir)
@@ -54,9 +55,19 @@ def run_nes(scenario: str | Scenario, out_dir: str | Path, config: NESConfig, *,
         if on_generation:
             on_generation(row)
 
-    ev = make_evaluator(evaluator, scenario, workers, ray_address)
+    record_root = None
+    if record:  # every query's cycles and traces: the offline stage's batch data
+        from tsc_algos.data.collect import dataset_spec_for
+        from tsc_algos.data.dataset import OfflineDataset
+
+        record_root = str(OfflineDataset.create(
+            out / "dataset", dataset_spec_for(scenario),
+            {"collection": "nes", "config": vars(config) | {"eval_seeds": list(
+                config.eval_seeds)}}).root)
+    ev = make_evaluator(evaluator, scenario, workers, ray_address, record_root=record_root)
     try:
-        trainer = NESTrainer(base, ev, config, out_dir=out, on_generation=log)
+        trainer = NESTrainer(base, ev, config, out_dir=out, on_generation=log,
+                             record=record)
         plan = trainer.run()
     finally:
         ev.close()

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -82,13 +82,13 @@ class NESTrainer:
     def __init__(self, base_plan: SignalPlan, evaluator: Evaluator, config: NESConfig,
                  out_dir: str | os.PathLike | None = None,
                  on_generation: Callable[[dict], None] | None = None,
-                 recorder: Callable[[int, Sequence[SignalPlan], list], None] | None = None):
+                 record: bool = False):
         self.base_plan = base_plan
         self.evaluator = evaluator
         self.config = config
         self.out_dir = Path(out_dir) if out_dir else None
         self.on_generation = on_generation
-        self.recorder = recorder
+        self.record = record
         self.geometry = PlanGeometry.from_plan(base_plan)
         self.sampler = PerturbationSampler(self.geometry, config.sigma, config.sampler,
                                            config.other_scale)
@@ -156,11 +156,11 @@ class NESTrainer:
         members = integer_members(self.geometry, self.sampler.population(theta, cfg.pairs, rng))
         plans = [self.base_plan.with_vector(x) for x in members]
         sim_seed = cfg.generation_seed(gen)
-        runs = self.evaluator.evaluate(plans, sim_seed)
+        record = [(f"g{gen:04d}-m{i:02d}", gen * 1000 + i) for i in range(len(plans))] \
+            if self.record else None
+        runs = self.evaluator.evaluate(plans, sim_seed, record)
         if len(runs) != len(plans):
             raise RuntimeError(f"generation {gen}: {len(runs)} results for {len(plans)} queries")
-        if self.recorder is not None:
-            self.recorder(gen, plans, runs)
         metric = np.array([getattr(r.metrics, cfg.fitness) for r in runs])
         shaped = centered_ranks(torch.as_tensor(-metric))
         batch = TensorDict({"perturbation": torch.as_tensor(members - theta),

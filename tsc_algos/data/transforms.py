@@ -1,0 +1,184 @@
+"""The paper's data-side components: surrogate reward clipping, batch augmentation, truncated
+value targets (sections "batch augmentation" and "surrogate reward clipping").
+
+- :class:`SurrogateRewardClipping` is a TorchRL ``Transform`` for the replay buffer:
+  ``r''_i = alpha * r_g + (1 - alpha) * min(r_i, c_i)``, with ``c_i`` a quantile (median or third
+  quartile) of agent i's local rewards in the dataset.
+- :class:`BatchAugmentation` expands stored transitions at write time: from a cycle's trace, the
+  cycle that starts at sampling step k while *every* intersection is still in its first green is a
+  valid shorter transition: state = the trace's state at k, every first green shortened by
+  k * delta_s (so the shared cycle becomes C - k delta_s for all), the same next state, and the
+  rewards of the remaining sampling steps with the 1 / ell normalization recomputed,
+  ``r' = -(sum_{m >= k} W_m) / ell'``, ``ell' = (C - k delta_s) / delta_s``.
+- :func:`truncated_value_targets` builds, for every sampling step s of every cycle and every
+  agent j, the phase code i of agent j at s and the target ``mean of the per-step rewards from s to
+  the end of phase i`` (phase i = green i and the transition after it), the paper's Q-bar_i.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.envs.transforms import Transform
+
+QUANTILES = {"median": 0.5, "q3": 0.75, "third_quartile": 0.75}
+
+
+# -- surrogate reward clipping --------------------------------------------------------------------
+
+class SurrogateRewardClipping(Transform):
+    """``r''_i = alpha r_g + (1 - alpha) min(r_i, c_i)`` written to ``out_key``.
+
+    Args:
+        clip: ``c_i`` per agent, shape [N] (see :meth:`fit`).
+        alpha: weight of the global reward, in [0, 1]; alpha = 1 gives the global reward.
+        local_key / global_key / out_key: where r_i [.., N, 1], r_g [.., 1] and r'' are.
+    """
+
+    def __init__(self, clip: torch.Tensor, alpha: float = 0.5,
+                 local_key=("next", "agents", "reward"), global_key=("next", "reward"),
+                 out_key=("next", "agents", "reward_src")):
+        if not 0.0 <= alpha <= 1.0:
+            raise ValueError(f"alpha={alpha!r}; expected 0 <= alpha <= 1")
+        super().__init__(in_keys=[local_key, global_key], out_keys=[out_key])
+        self.alpha = float(alpha)
+        self.register_buffer("clip", torch.as_tensor(clip, dtype=torch.float32).reshape(-1))
+        self.local_key, self.global_key, self.out_key = local_key, global_key, out_key
+
+    @classmethod
+    def fit(cls, local_rewards: torch.Tensor, quantile: str | float = "median",
+            alpha: float = 0.5, **kwargs) -> SurrogateRewardClipping:
+        """``c_i`` = the chosen quantile of agent i's local rewards ([T, N] or [T, N, 1])."""
+        q = QUANTILES.get(quantile, quantile) if isinstance(quantile, str) else float(quantile)
+        if not isinstance(q, float) or not 0.0 <= q <= 1.0:
+            raise ValueError(f"quantile={quantile!r}; valid: 'median', 'q3' or a number in [0, 1]")
+        r = torch.as_tensor(local_rewards, dtype=torch.float32)
+        r = r.reshape(r.shape[0], -1)
+        return cls(torch.quantile(r, q, dim=0), alpha, **kwargs)
+
+    def surrogate(self, r_local: torch.Tensor, r_global: torch.Tensor) -> torch.Tensor:
+        clip = self.clip.to(r_local.device).reshape(*([1] * (r_local.ndim - 2)), -1, 1)
+        glob = r_global.unsqueeze(-2) if r_global.ndim == r_local.ndim - 1 else r_global
+        return self.alpha * glob + (1 - self.alpha) * torch.minimum(r_local, clip)
+
+    def _call(self, tensordict: TensorDictBase) -> TensorDictBase:
+        tensordict.set(self.out_key, self.surrogate(tensordict.get(self.local_key),
+                                                    tensordict.get(self.global_key)))
+        return tensordict
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        return self._call(tensordict)
+
+    def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:
+        return tensordict
+
+
+# -- batch augmentation ---------------------------------------------------------------------------
+
+@dataclass
+class BatchAugmentation:
+    """Expand transitions with the shorter cycles their traces contain (module docstring).
+
+    ``expand(transitions, steps)`` returns the original transitions followed by the augmented
+    ones, with ``("augment_k",)`` = k (0 for originals) and ``factor`` = new size / old size.
+    """
+
+    delta_s: int
+    factor: float = 1.0
+
+    def starts(self, tr: TensorDictBase, st: TensorDictBase, t: int) -> list[int]:
+        """Sampling steps k >= 1 where every agent is still in its first green."""
+        start, length = int(tr["trace", "start"][t]), int(tr["trace", "length"][t])
+        green = st["agents", "green"][start:start + length]  # [K, N]
+        ks = []
+        for k in range(1, length):
+            if bool((green[: k + 1] == 0).all()):
+                ks.append(k)
+            else:
+                break
+        return ks
+
+    def expand(self, transitions: TensorDictBase, steps: TensorDictBase) -> TensorDict:
+        d = float(self.delta_s)
+        out = [transitions.clone().set("augment_k", torch.zeros(transitions.batch_size[0],
+                                                                dtype=torch.int64))]
+        rows = []
+        for t in range(transitions.batch_size[0]):
+            ks = self.starts(transitions, steps, t)
+            if not ks:
+                continue
+            start, length = int(transitions["trace", "start"][t]), int(
+                transitions["trace", "length"][t])
+            seg = steps[start:start + length]
+            dur = seg["duration_s"].double()
+            w_glob = -seg["reward"].double()              # [K] waiting per sampling step
+            w_loc = -seg["agents", "reward"].double()     # [K, N]
+            for k in ks:
+                row = transitions[t].clone()
+                rest = dur[k:].sum()
+                ell = rest / d
+                row["agents", "observation"] = seg["agents", "observation"][k]
+                act = row["agents", "action"].clone()
+                act[:, 0] -= k * d
+                row["agents", "action"] = act
+                row["next", "reward"] = (-(w_glob[k:].sum()) / ell).float().reshape(1)
+                row["next", "agents", "reward"] = (-(w_loc[k:].sum(0)) / ell).float()[:, None]
+                row["cycle_s"] = rest.float().reshape(1)
+                row["trace", "start"] = torch.tensor(start + k)
+                row["trace", "length"] = torch.tensor(length - k)
+                row["augment_k"] = torch.tensor(k)
+                rows.append(row)
+        if rows:
+            out.append(torch.stack(rows))
+        result = torch.cat(out)
+        self.factor = result.batch_size[0] / max(transitions.batch_size[0], 1)
+        return result
+
+
+# -- truncated value targets ----------------------------------------------------------------------
+
+def truncated_value_targets(transitions: TensorDictBase, steps: TensorDictBase,
+                            n_greens: Sequence[int]) -> TensorDict:
+    """Q-bar training pairs: one row per (cycle, sampling step), targets per agent.
+
+    Keys: ``transition`` [M] (row of ``transitions``), ``step`` [M] (row of ``steps``: the state),
+    ``("agents", "phase")`` [M, N] (phase code i of each agent at the step),
+    ``("agents", "target_local")`` / ``("agents", "target_global")`` [M, N]: the mean per-step
+    local / global reward from the step to the end of that agent's phase i.
+    """
+    t_idx, s_idx, phases, tl, tg = [], [], [], [], []
+    for t in range(transitions.batch_size[0]):
+        start, length = int(transitions["trace", "start"][t]), int(
+            transitions["trace", "length"][t])
+        green = steps["agents", "green"][start:start + length].clone()  # [K, N]
+        # a transition step belongs to the phase of the green before it
+        for k in range(length):
+            prev = green[k - 1] if k > 0 else torch.zeros_like(green[0])
+            green[k] = torch.where(green[k] < 0, prev, green[k])
+        r_loc = steps["agents", "reward"][start:start + length].double()  # [K, N]
+        r_glob = steps["reward"][start:start + length].double()           # [K]
+        K, N = green.shape
+        for k in range(K):
+            t_idx.append(t)
+            s_idx.append(start + k)
+            phases.append(green[k])
+            loc, glob = torch.empty(N, dtype=torch.float64), torch.empty(N, dtype=torch.float64)
+            for j in range(N):
+                end = k
+                while end < K and green[end, j] == green[k, j]:
+                    end += 1
+                loc[j] = r_loc[k:end, j].mean()
+                glob[j] = r_glob[k:end].mean()
+            tl.append(loc)
+            tg.append(glob)
+    M, N = len(t_idx), len(n_greens)
+    return TensorDict({
+        "transition": torch.tensor(t_idx, dtype=torch.int64),
+        "step": torch.tensor(s_idx, dtype=torch.int64),
+        "agents": TensorDict({"phase": torch.stack(phases).long(),
+                              "target_local": torch.stack(tl).float(),
+                              "target_global": torch.stack(tg).float()}, batch_size=[M, N]),
+    }, batch_size=[M])
