@@ -37,3 +37,8 @@ def test_numpy_policy_example():
 def test_torchrl_policy_example():
     out = run("torchrl_policy.py", "--cycles", "13")
     assert "episode ends at steps: [11]" in out
+
+
+def test_data_worked_example(tmp_path):
+    out = run("data_worked_example.py", "--out", str(tmp_path / "we"), "--cycles", "2")
+    assert "batch augmentation: factor" in out and "truncated targets of J3" in out
