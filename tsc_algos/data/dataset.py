@@ -86,15 +86,24 @@ class DatasetSpec:
 
     @classmethod
     def from_dict(cls, d: Mapping) -> DatasetSpec:
+        if not isinstance(d, Mapping):
+            raise DatasetError(f"metadata must be a JSON object, got {type(d).__name__}")
         if d.get("format") != FORMAT:
             raise DatasetError(f"metadata field 'format' is {d.get('format')!r}; expected "
                                f"{FORMAT!r}")
         try:
-            return cls(str(d["scenario"]), tuple(d["agents"]), tuple(int(x) for x in d["n_greens"]),
+            spec = cls(str(d["scenario"]), tuple(d["agents"]),
+                       tuple(int(x) for x in d["n_greens"]),
                        tuple(int(x) for x in d["obs_dims"]), int(d["delta_s"]),
                        str(d.get("observation", "default")))
         except (KeyError, TypeError, ValueError) as err:
             raise DatasetError(f"metadata is malformed: {err!r}") from None
+        n = len(spec.agents)
+        for name in ("n_greens", "obs_dims"):
+            if n == 0 or len(getattr(spec, name)) != n:
+                raise DatasetError(f"metadata field {name!r} has {len(getattr(spec, name))} "
+                                   f"entries for {n} agents")
+        return spec
 
     @classmethod
     def from_env(cls, env) -> DatasetSpec:
@@ -228,9 +237,11 @@ class OfflineDataset:
         try:
             transitions.memmap_(tmp / "transitions")
             steps.memmap_(tmp / "steps")
+            files = {str(f.relative_to(tmp)): f.stat().st_size
+                     for f in sorted(tmp.rglob("*")) if f.is_file()}
             (tmp / "chunk.json").write_text(json.dumps(
                 {"id": chunk_id, "transitions": int(transitions.batch_size[0]),
-                 "steps": int(steps.batch_size[0]), **info}))
+                 "steps": int(steps.batch_size[0]), "files": files, **info}))
             os.replace(tmp, final)
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
@@ -245,8 +256,10 @@ class OfflineDataset:
             raise DatasetError(f"{root} is not a dataset (no metadata.json)")
         try:
             data = json.loads(meta.read_text())
-        except json.JSONDecodeError as err:
+        except (json.JSONDecodeError, UnicodeDecodeError) as err:
             raise DatasetError(f"{meta} is corrupted: {err}") from None
+        if not isinstance(data, dict):
+            raise DatasetError(f"{meta} must hold a JSON object, got {type(data).__name__}")
         return cls(root, DatasetSpec.from_dict(data), data.get("extra", {}))
 
     def chunk_ids(self) -> list[str]:
@@ -261,6 +274,16 @@ class OfflineDataset:
         path = self.root / "chunks" / chunk_id
         try:
             info = json.loads((path / "chunk.json").read_text())
+        except (OSError, json.JSONDecodeError, UnicodeDecodeError) as err:
+            raise DatasetError(f"chunk {chunk_id!r} of {self.root}: chunk.json unreadable "
+                               f"({err})") from None
+        for rel, size in info.get("files", {}).items():  # before mapping anything
+            f = path / rel
+            if not f.is_file() or f.stat().st_size != size:
+                have = f.stat().st_size if f.is_file() else "missing"
+                raise DatasetError(f"chunk {chunk_id!r} of {self.root} is truncated or "
+                                   f"corrupted: {rel} is {have} bytes, expected {size}")
+        try:
             tr = TensorDict.load_memmap(path / "transitions")
             st = TensorDict.load_memmap(path / "steps")
         except Exception as err:
