@@ -76,3 +76,13 @@ def test_actuated_runs_in_sumo(short_arterial5):
     m = run_actuated(short_arterial5, seed=0)
     assert m.inserted > 100 and m.waiting_time_s > 0
     assert run_actuated(short_arterial5, seed=0) == m
+
+
+def test_a_lane_served_by_two_greens_counts_once_in_y():
+    """Lane 'a' has right of way in both greens: q/(2s) in each, so Y counts it once."""
+    prog = IntersectionProgram("A", (Phase("GG", 30), Phase("yy", 3), Phase("Gr", 30),
+                                     Phase("yr", 3)), (0, 2), (5, 5), (120, 120))
+    lay = IntersectionLayout("A", ("a", "b"), ("oa", "ob"),
+                             (Link(0, "a", "oa"), Link(1, "b", "ob")), {}, {})
+    y = critical_ratios(prog, lay, {"a": 720, "b": 180}, 1800)
+    np.testing.assert_allclose(y, [0.2, 0.2])  # green 1: max(0.4 / 2, 0.1); green 2: 0.4 / 2

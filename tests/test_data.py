@@ -274,21 +274,6 @@ def test_truncated_memmap_is_a_dataset_error(damaged, rel, size):
         OfflineDataset.open(damaged).load()
 
 
-def test_truncated_memmap_today_loads_zeros_and_regrows_the_file(damaged):
-    """Evidence for the bug above: the damaged chunk loads as zeros and the file grows back."""
-    path = damaged / "chunks" / NOISY_CHUNK / "transitions/next/agents/reward.memmap"
-    full = path.stat().st_size
-    os.truncate(path, full - 4)
-    ds = OfflineDataset.open(damaged)
-    try:
-        tr, _ = ds.load()
-    except DatasetError:
-        return  # the fixed behaviour
-    rows = _chunk_rows(ds, tr, NOISY_CHUNK)
-    assert tr["next", "agents", "reward"][rows[-1], -1, 0].item() == 0.0
-    assert path.stat().st_size == full
-
-
 def test_create_with_another_spec_is_a_dataset_error(recorded):
     spec = OfflineDataset.open(recorded).spec
     assert OfflineDataset.create(recorded, spec).spec == spec  # same spec: reopened

@@ -1,7 +1,8 @@
 """Webster's method: the textbook fixed-time plan from measured flows and saturation flows.
 
 For intersection j with phases i = 1..n, lost time L_j (its transitions) and critical flow ratios
-y_i = max over the lanes served by green i of q_lane / s_lane (flow over saturation flow), with
+y_i = max over the lanes served by green i of q_lane / s_lane (flow over saturation flow; a lane
+that has right of way in k greens counts q / (k s) in each, so that Y counts its demand once), with
 Y_j = sum_i y_i:
 
     C_j = (1.5 L_j + 5) / (1 - Y_j)              Webster's optimum cycle (seconds)
@@ -11,7 +12,8 @@ In shared-cycle mode the network runs the largest C_j (the critical intersection
 clipped to what every intersection can run; each intersection's greens are then split by its own
 ratios and projected onto its bounds. A lane counts as served by green i when one of its links has
 right of way (``G``) in that phase (permissive ``g`` if it has no ``G`` anywhere). Flows come from
-a calibration run of the current plan (SUMO's ``laneData`` ``entered`` counts over the window).
+a calibration run of the current plan (SUMO's ``laneData`` ``entered`` + ``departed`` counts over
+the window, so that vehicles inserted on an approach count too).
 """
 
 from __future__ import annotations
@@ -59,10 +61,15 @@ def served_lanes(program: IntersectionProgram, layout: IntersectionLayout) -> li
 def critical_ratios(program: IntersectionProgram, layout: IntersectionLayout,
                     lane_flow_vph: Mapping[str, float],
                     saturation_vph: float = SATURATION_FLOW_VPH) -> np.ndarray:
-    """y_i per green: max q/s over its served lanes."""
-    ys = []
-    for lanes in served_lanes(program, layout):
-        ys.append(max((lane_flow_vph.get(ln, 0.0) / saturation_vph for ln in lanes), default=0.0))
+    """y_i per green: max over its served lanes of q / s, a lane served by k greens counting
+    q / (k s) in each (its demand is met over all of them, so Y counts it once)."""
+    served = served_lanes(program, layout)
+    k = {}
+    for lanes in served:
+        for ln in lanes:
+            k[ln] = k.get(ln, 0) + 1
+    ys = [max((lane_flow_vph.get(ln, 0.0) / (saturation_vph * k[ln]) for ln in lanes),
+              default=0.0) for lanes in served]
     return np.asarray(ys, float)
 
 
@@ -116,7 +123,9 @@ def measure_lane_flows(scenario: str | Scenario, plan: SignalPlan | None = None,
         hours = (sc.end_s - sc.begin_s) / 3600.0
         flows = {}
         for lane in ET.parse(out).getroot().iter("lane"):
-            flows[lane.get("id")] = float(lane.get("entered", 0)) / hours
+            # vehicles that drove onto the lane plus those inserted on it (source edges)
+            flows[lane.get("id")] = (float(lane.get("entered", 0))
+                                     + float(lane.get("departed", 0))) / hours
     return flows
 
 
