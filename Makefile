@@ -17,7 +17,7 @@ $(STAMP): pyproject.toml
 setup: $(STAMP)
 
 demo: setup
-	$(BIN)/tsc nes --scenario arterial5 --budget 600 --out runs/demo/nes
+	$(BIN)/tsc pipeline --scenario arterial5 --out runs/demo
 
 test: setup
 	$(BIN)/ruff check .

@@ -4,7 +4,6 @@ baseline policies; third-party agents as module:callable."""
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 from pathlib import Path
 
@@ -15,26 +14,6 @@ from tsc_algos.cli import main
 from tsc_env import CycleSignalEnv
 from tsc_env.controllers.policies import MaxPressurePolicy, RandomPolicy, get_controller
 from tsc_env.scenarios import FileScenario, get_scenario
-from tsc_env.simulation import sumo_binary, sumo_home
-
-
-@pytest.fixture(scope="module")
-def user_model(tmp_path_factory) -> Path:
-    """A 2x2 signalized grid with 10 minutes of seeded random trips, and its .sumocfg."""
-    d = tmp_path_factory.mktemp("user_model")
-    subprocess.run([sumo_binary("netgenerate"), "--grid", "--grid.number", "2",
-                    "--grid.length", "200", "--grid.attach-length", "150",
-                    "--default-junction-type", "traffic_light", "--tls.default-type", "static",
-                    "-o", str(d / "grid.net.xml")], check=True, capture_output=True)
-    subprocess.run([sys.executable, str(Path(sumo_home()) / "tools" / "randomTrips.py"),
-                    "-n", str(d / "grid.net.xml"), "-o", str(d / "grid.rou.xml"), "-b", "0",
-                    "-e", "600", "-p", "2.5", "--seed", "1", "--fringe-factor", "10",
-                    "--validate"], check=True, capture_output=True)
-    (d / "grid.sumocfg").write_text(
-        "<configuration><input><net-file value=\"grid.net.xml\"/>"
-        "<route-files value=\"grid.rou.xml\"/></input>"
-        "<time><begin value=\"0\"/><end value=\"600\"/></time></configuration>")
-    return d / "grid.sumocfg"
 
 
 def test_sumocfg_scenario_runs_in_the_env(user_model):

@@ -8,6 +8,8 @@ on the base install; algorithm commands import their modules when they run.
     tsc nes --scenario arterial5 --budget 600 --workers 2 --out runs/nes
     tsc bench --scenarios arterial5 cologne8 --controllers current webster --seeds 0 1 2
     tsc data info runs/nes/dataset
+    tsc train-offline --dataset runs/nes/dataset --base-plan runs/nes/plan.json --out runs/marl
+    tsc pipeline --scenario arterial5 --out runs/pipeline
 """
 
 from __future__ import annotations
@@ -151,6 +153,40 @@ def cmd_data_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_train_offline(args: argparse.Namespace) -> int:
+    from tsc_algos.maddpg.trainer import OfflineConfig, OfflineTrainer, process_evaluator
+    from tsc_env.plan import SignalPlan
+
+    components = tuple(c for c in args.components.split(",") if c)
+    cfg = OfflineConfig(components=components, iterations=args.iterations,
+                        eval_every=args.eval_every, delta_s=args.delta, seed=args.seed,
+                        eval_seeds=tuple(args.eval_seeds), scenario=args.scenario)
+    evaluate = process_evaluator(args.scenario, args.workers or 2) if args.evaluate else None
+    trainer = OfflineTrainer(args.dataset, SignalPlan.load(args.base_plan), cfg, args.out,
+                             evaluate_fn=evaluate)
+    with Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
+                  TimeElapsedColumn(), console=console) as bar:
+        task = bar.add_task("offline MADDPG", total=cfg.iterations,
+                            completed=trainer.state.iteration)
+        curve = trainer.train(progress=lambda it, logs: bar.update(task, completed=it))
+    for row in curve:
+        extra = f", held-out waiting {row['waiting_time_s']:.2f} s" if "waiting_time_s" in row \
+            else ""
+        console.print(f"iteration {row['iteration']}: loss_value {row['loss_value']:.4f}{extra}")
+    console.print(f"policy: {Path(args.out) / 'policy.pt'} (use it as policy:PATH in tsc bench)")
+    return 0
+
+
+def cmd_pipeline(args: argparse.Namespace) -> int:
+    from tsc_algos.pipeline import run_pipeline
+
+    run_pipeline(args.scenario, args.out, budget=args.budget, iterations=args.iterations,
+                 eval_every=args.eval_every, seed=args.seed, workers=args.workers,
+                 progress=lambda msg: console.print(msg))
+    Console().print((Path(args.out) / "report.md").read_text())
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tsc", description="Traffic-signal control over SUMO.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -178,6 +214,33 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--out", default="runs/bench")
     p.set_defaults(func=cmd_bench)
+
+    p = sub.add_parser("train-offline", help="offline MADDPG from a dataset (no simulator)")
+    p.add_argument("--dataset", required=True)
+    p.add_argument("--base-plan", required=True, help="plan JSON the actions are bounded around")
+    p.add_argument("--components", default="bounded,ba,src,tv",
+                   help="comma-separated subset of bounded,ba,src,tv ('' for plain MADDPG)")
+    p.add_argument("--iterations", type=int, default=5000)
+    p.add_argument("--eval-every", type=int, default=1000)
+    p.add_argument("--delta", type=float, default=10.0, help="action bound, seconds")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--scenario", default="arterial5")
+    p.add_argument("--evaluate", action="store_true",
+                   help="evaluate checkpoints in the simulator (separate processes)")
+    p.add_argument("--eval-seeds", type=int, nargs="+", default=[10_000, 10_001, 10_002])
+    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--out", default="runs/marl")
+    p.set_defaults(func=cmd_train_offline)
+
+    p = sub.add_parser("pipeline", help="NES -> dataset -> offline MADDPG -> evaluation report")
+    p.add_argument("--scenario", default="arterial5")
+    p.add_argument("--budget", type=int, default=600)
+    p.add_argument("--iterations", type=int, default=2000)
+    p.add_argument("--eval-every", type=int, default=500)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--out", default="runs/pipeline")
+    p.set_defaults(func=cmd_pipeline)
 
     p = sub.add_parser("data", help="offline datasets")
     data_sub = p.add_subparsers(dest="data_command", required=True)

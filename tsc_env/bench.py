@@ -39,7 +39,8 @@ def run_episode(scenario: str, controller: str, seed: int, plan_json: str | None
     plan = SignalPlan.from_json(plan_json) if plan_json else None
     env = CycleSignalEnv(sc, plan=plan, **dict(ctrl.env_kwargs))
     try:
-        policy = FixedTimePolicy(env.base_plan) if plan is not None else ctrl.make_policy(env)
+        policy = ctrl.make_policy(env) if ctrl.make_policy is not None else FixedTimePolicy(
+            env.base_plan)
         if hasattr(policy, "reset"):
             policy.reset()
         obs, _ = env.reset(seed=seed)

@@ -81,7 +81,8 @@ def record_episode(root: str, chunk_id: str, scenario: str | Scenario, source, s
         kwargs = {**dict(ctrl.env_kwargs), **env_kwargs}
         plan = ctrl.plan(sc) if ctrl.plan else None
         env = CycleSignalEnv(sc, plan=plan, record_trace=True, **kwargs)
-        policy = FixedTimePolicy(env.base_plan) if plan else ctrl.make_policy(env)
+        policy = ctrl.make_policy(env) if ctrl.make_policy is not None else FixedTimePolicy(
+            env.base_plan)
         if hasattr(policy, "reset"):
             policy.reset()
         info = {"source": source.name or source.controller}

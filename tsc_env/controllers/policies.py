@@ -14,6 +14,8 @@ name                      what
 ``actuated``              SUMO's actuated control (programs switched to ``actuated``)
 ``random``                uniform greens within the bounds (seeded)
 ``plan:PATH``             a fixed-time plan JSON (e.g. the NES result)
+``policy:PATH``           a trained offline-MADDPG controller (``tsc train-offline``), run around
+                          its base plan (needs the ``algos`` extra)
 ``module:callable``       third-party: ``callable(env) -> policy``
 ========================= ====================================================================
 """
@@ -88,9 +90,11 @@ class Controller:
 
     name: str
     make_policy: Callable | None = None
+    """``make_policy(env) -> policy``; without it the controller is its (fixed-time) plan."""
     env_kwargs: Mapping = field(default_factory=dict)
     plan: Callable | None = None
-    """For fixed-time controllers: ``plan(scenario) -> SignalPlan`` used as the env's base plan."""
+    """``plan(scenario) -> SignalPlan``: the env's base plan (and, without make_policy, the
+    fixed-time plan itself)."""
     outside_env: Callable | None = None
     """For controllers SUMO runs itself: ``outside_env(scenario, seed) -> EpisodeMetrics``."""
 
@@ -120,6 +124,20 @@ def get_controller(spec: str) -> Controller:
         return Controller("actuated", outside_env=_actuated)
     if spec == "random":
         return Controller("random", make_policy=RandomPolicy)
+    if spec.startswith("policy:"):
+        path = spec[len("policy:"):]
+
+        def load(env, _path=path):
+            from tsc_algos.maddpg.policy import load_policy
+
+            return load_policy(_path)
+
+        def base(sc, _path=path):
+            from tsc_algos.maddpg.policy import load_policy
+
+            return load_policy(_path).base_plan
+
+        return Controller(spec, make_policy=load, plan=base)
     if spec.startswith("plan:"):
         path = spec[len("plan:"):]
         return Controller(spec, plan=lambda sc: SignalPlan.load(path))

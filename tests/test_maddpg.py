@@ -1,0 +1,177 @@
+"""Offline MADDPG: loss targets and gradients on a hand-made batch, the bounded actor, training
+without any simulator, the exported policy and its fixed-time fallback."""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+
+import numpy as np
+import pytest
+import torch
+from tensordict import TensorDict
+
+from tsc_algos.data import PlanSource, collect
+from tsc_algos.maddpg import (
+    BoundedActors,
+    CentralCritics,
+    Normalizer,
+    OfflineConfig,
+    OfflineMADDPGLoss,
+    OfflineTrainer,
+    load_policy,
+)
+
+N, P, D = 3, 2, 4
+OBS_DIMS, N_GREENS = [4, 3, 4], [2, 2, 1]
+
+
+def make_loss(delta=5.0, gamma=0.9, scale=10.0):
+    torch.manual_seed(0)
+    norm = Normalizer(torch.zeros(N, D), torch.ones(N, D))
+    base = torch.tensor([[30.0, 20.0], [25.0, 25.0], [40.0, 0.0]])
+    actors = BoundedActors(OBS_DIMS, N_GREENS, norm, base, delta, hidden=(8,))
+    critics = CentralCritics(N, D, P, norm, 120.0, hidden=(16,))
+    return OfflineMADDPGLoss(actors, critics, gamma=gamma, reward_scale=scale)
+
+
+def batch(B=6):
+    g = torch.Generator().manual_seed(1)
+    return TensorDict({
+        "agents": TensorDict({"observation": torch.randn(B, N, D, generator=g),
+                              "action": 20 + 10 * torch.rand(B, N, P, generator=g)},
+                             batch_size=[B, N]),
+        "next": TensorDict({"agents": TensorDict({
+            "observation": torch.randn(B, N, D, generator=g),
+            "reward": -100 * torch.rand(B, N, 1, generator=g)}, batch_size=[B, N]),
+            "done": torch.tensor([[False], [True], [False], [False], [True], [False]])[:B]},
+            batch_size=[B]),
+        "cycle_s": torch.full((B, 1), 100.0),
+    }, batch_size=[B])
+
+
+def test_targets_and_value_loss_match_a_direct_computation():
+    loss, td = make_loss(), batch()
+    # make the targets differ from the online networks, as after some training
+    with torch.no_grad():
+        for p in loss.target_value_network_params.values(True, True):
+            p.add_(0.1)
+    out = loss(td)
+    nxt = td["next", "agents", "observation"]
+    with loss.target_actor_network_params.to_module(loss.actor_network):
+        a_next = loss.actor_network(nxt)
+    with loss.target_value_network_params.to_module(loss.value_network):
+        q_next = loss.value_network(nxt, a_next)
+    done = td["next", "done"].float()
+    y = td["next", "agents", "reward"].squeeze(-1) / 10.0 + 0.9 * (1 - done) * q_next
+    torch.testing.assert_close(loss.targets(td), y)
+    with loss.value_network_params.to_module(loss.value_network):
+        q = loss.value_network(td["agents", "observation"], td["agents", "action"])
+    torch.testing.assert_close(out["loss_value"], ((q - y) ** 2).mean())
+
+
+def test_actor_gradient_of_agent_i_flows_only_through_its_own_action():
+    loss, td = make_loss(), batch()
+    out = loss(td)
+    out["loss_actor"].backward()
+    obs, act = td["agents", "observation"], td["agents", "action"]
+    grads = {k: v.grad.clone() for k, v in loss.actor_network_params.items(True, True)
+             if v.grad is not None}
+    assert any(k[0] == "nets" for k in grads)
+    assert all(v.grad is None or v.grad.abs().sum() == 0
+               for v in loss.value_network_params.values(True, True))  # critics untouched
+    for i in range(N):
+        params = loss.actor_network_params.detach().clone().requires_grad_(True)
+        with params.to_module(loss.actor_network):
+            mine = loss.actor_network.agent_action(obs, i)
+        a_i = act.clone()
+        a_i[:, i, :] = mine
+        with loss.value_network_params.detach().to_module(loss.value_network):
+            term = -loss.value_network.agent(obs, a_i, i).mean() / N
+        term.backward()
+        # the full loss's gradient on actor i equals term i's alone: no other agent's term
+        # reaches actor i, and term i reaches no other actor
+        for key, g in params.items(True, True):
+            if key[0] != "nets":
+                continue
+            if key[1] == str(i):
+                torch.testing.assert_close(grads[key], g.grad)
+            else:
+                assert g.grad is None or g.grad.abs().sum() == 0
+
+
+def test_bounded_actor_never_leaves_its_band():
+    loss = make_loss(delta=5.0)
+    obs = 1e4 * torch.randn(512, N, D)
+    with loss.actor_network_params.to_module(loss.actor_network):
+        a = loss.actor_network(obs)
+    base = loss.actor_network.base
+    for j, n in enumerate(N_GREENS):
+        dev = a[:, j, :n] - base[j, :n]
+        assert dev.abs().max() <= 5.0 + 1e-5
+    assert (a[:, 2, 1:] == 0).all()  # padding stays zero
+
+
+@pytest.fixture(scope="module")
+def small_dataset(tmp_path_factory, arterial5):
+    sc = dataclasses.replace(arterial5, end_s=arterial5.begin_s + 300, warmup_s=30)
+    root = tmp_path_factory.mktemp("ds")
+    plan = sc.current_plan()
+    collect(str(root), sc, [PlanSource(plan.to_json()), PlanSource(plan.to_json(), 5.0, "noisy")],
+            [0, 1], workers=1)
+    return root, sc
+
+
+def test_training_needs_no_simulator(small_dataset, tmp_path, monkeypatch):
+    root, sc = small_dataset
+    plan = sc.current_plan()
+    from tsc_env import simulation
+
+    def refuse(self):
+        raise AssertionError("a simulator was started during training")
+
+    monkeypatch.setattr(simulation.Simulation, "start", refuse)
+    monkeypatch.setitem(sys.modules, "libsumo", None)
+    monkeypatch.setitem(sys.modules, "traci", None)
+    cfg = OfflineConfig(iterations=6, eval_every=3, batch_size=8, scenario=sc.name)
+    trainer = OfflineTrainer(root, plan, cfg, tmp_path / "marl")
+    curve = trainer.train()
+    assert [r["iteration"] for r in curve] == [3, 6]
+    assert trainer.augmentation_factor > 1.0
+    assert all(np.isfinite(r["loss_value"]) for r in curve)
+    assert (tmp_path / "marl" / "policy.pt").exists()
+    # resuming a finished run trains nothing more and keeps the curve
+    again = OfflineTrainer(root, plan, cfg, tmp_path / "marl")
+    assert again.state.iteration == 6 and again.train() == curve
+
+
+@pytest.mark.parametrize("components", [(), ("bounded",), ("ba", "src"), ("bounded", "tv")])
+def test_every_component_combination_trains(small_dataset, tmp_path, components):
+    root, sc = small_dataset
+    cfg = OfflineConfig(components=components, iterations=2, eval_every=2, batch_size=8)
+    curve = OfflineTrainer(root, sc.current_plan(), cfg, tmp_path / "m").train()
+    assert np.isfinite(curve[-1]["loss_actor"])
+
+
+def test_exported_policy_acts_and_falls_back_to_the_base_plan(small_dataset, tmp_path):
+    root, sc = small_dataset
+    plan = sc.current_plan()
+    cfg = OfflineConfig(iterations=2, eval_every=2, batch_size=8, delta_s=7.0)
+    trainer = OfflineTrainer(root, plan, cfg, tmp_path / "m")
+    trainer.train()
+    policy = load_policy(tmp_path / "m" / "policy.pt")
+    from tsc_env import CycleSignalEnv
+
+    env = CycleSignalEnv(sc, plan=policy.base_plan)
+    obs, _ = env.reset(seed=0)
+    acts = policy(obs)
+    for a in env.possible_agents:
+        base = np.asarray(plan[a].greens_s)
+        assert acts[a].shape == base.shape and np.all(np.abs(acts[a] - base) <= 7.0 + 1e-4)
+    down = policy(obs, missing={"J2": True})
+    np.testing.assert_array_equal(down["J2"], np.asarray(plan["J2"].greens_s, np.float32))
+    nan_obs = dict(obs, J3=np.full_like(obs["J3"], np.nan))
+    np.testing.assert_array_equal(policy(nan_obs)["J3"], np.asarray(plan["J3"].greens_s,
+                                                                     np.float32))
+    env.step(acts)
+    env.close()

@@ -1,0 +1,17 @@
+"""Offline MADDPG with bounded action, batch augmentation, SRC and truncated values."""
+
+from tsc_algos.maddpg.loss import OfflineMADDPGLoss, TruncatedValueLoss
+from tsc_algos.maddpg.modules import (
+    BoundedActors,
+    CentralCritics,
+    Normalizer,
+    TruncatedValueNet,
+    UnboundedActors,
+)
+from tsc_algos.maddpg.policy import DeployedPolicy, export_policy, load_policy
+from tsc_algos.maddpg.trainer import COMPONENTS, OfflineConfig, OfflineTrainer, process_evaluator
+
+__all__ = ["COMPONENTS", "BoundedActors", "CentralCritics", "DeployedPolicy", "Normalizer",
+           "OfflineConfig", "OfflineMADDPGLoss", "OfflineTrainer", "TruncatedValueLoss",
+           "TruncatedValueNet", "UnboundedActors", "export_policy", "load_policy",
+           "process_evaluator"]

@@ -1,0 +1,139 @@
+"""Actors, critics and the phase-coded truncated value network of offline MADDPG.
+
+Actors are decentralized: agent j's actor sees only its own observation (the first ``D_j``
+entries of the padded vector) and outputs its greens. Critics are centralized: all observations
+and all actions. Inputs are normalized with statistics fitted on the dataset (buffers, so a saved
+policy carries them).
+
+- :class:`BoundedActors` (the paper's bounded action): ``greens = base + delta * tanh(f(o))``, so a
+  green never leaves ``[base - delta, base + delta]``; the env's projection then restores the cycle.
+- :class:`UnboundedActors` (ablation): ``greens = lo + (hi - lo) * sigmoid(f(o))`` over the bounds.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+from torch import nn
+
+
+def mlp(n_in: int, n_out: int, hidden: Sequence[int] = (128, 128)) -> nn.Sequential:
+    layers, d = [], n_in
+    for h in hidden:
+        layers += [nn.Linear(d, h), nn.ReLU()]
+        d = h
+    layers.append(nn.Linear(d, n_out))
+    return nn.Sequential(*layers)
+
+
+class Normalizer(nn.Module):
+    """(x - mean) / std with statistics as buffers (fitted on the dataset)."""
+
+    def __init__(self, mean: torch.Tensor, std: torch.Tensor):
+        super().__init__()
+        self.register_buffer("mean", torch.as_tensor(mean, dtype=torch.float32))
+        self.register_buffer("std", torch.as_tensor(std, dtype=torch.float32).clamp_min(1e-3))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return (x - self.mean) / self.std
+
+
+class _Actors(nn.Module):
+    def __init__(self, obs_dims: Sequence[int], n_greens: Sequence[int], obs_norm: Normalizer,
+                 hidden: Sequence[int] = (64, 64)):
+        super().__init__()
+        self.obs_dims, self.n_greens = list(obs_dims), list(n_greens)
+        self.obs_norm = obs_norm
+        self.nets = nn.ModuleList(mlp(d, n, hidden) for d, n in zip(obs_dims, n_greens))
+        self.P = max(n_greens)
+
+    def raw(self, obs: torch.Tensor, j: int) -> torch.Tensor:
+        """Agent j's network output from its own observation only ([..., n_j])."""
+        o = self.obs_norm(obs)[..., j, : self.obs_dims[j]]
+        return self.nets[j](o)
+
+    def squash(self, raw: torch.Tensor, j: int) -> torch.Tensor:
+        raise NotImplementedError
+
+    def agent_action(self, obs: torch.Tensor, j: int) -> torch.Tensor:
+        """Agent j's greens, padded to P ([..., P])."""
+        g = self.squash(self.raw(obs, j), j)
+        pad = self.P - g.shape[-1]
+        return nn.functional.pad(g, (0, pad)) if pad else g
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        """All agents' greens [..., N, P] from observations [..., N, D] (each its own)."""
+        return torch.stack([self.agent_action(obs, j) for j in range(len(self.nets))], dim=-2)
+
+
+class BoundedActors(_Actors):
+    """greens = base + delta * tanh(f(o)): never more than ``delta`` seconds from the base plan."""
+
+    def __init__(self, obs_dims, n_greens, obs_norm, base_greens: torch.Tensor, delta_s: float,
+                 hidden=(64, 64)):
+        super().__init__(obs_dims, n_greens, obs_norm, hidden)
+        self.register_buffer("base", torch.as_tensor(base_greens, dtype=torch.float32))  # [N, P]
+        self.delta_s = float(delta_s)
+
+    def squash(self, raw: torch.Tensor, j: int) -> torch.Tensor:
+        n = self.n_greens[j]
+        return self.base[j, :n] + self.delta_s * torch.tanh(raw)
+
+
+class UnboundedActors(_Actors):
+    """greens = lo + (hi - lo) * sigmoid(f(o)) over the plan bounds (the ablation's actor)."""
+
+    def __init__(self, obs_dims, n_greens, obs_norm, low: torch.Tensor, high: torch.Tensor,
+                 hidden=(64, 64)):
+        super().__init__(obs_dims, n_greens, obs_norm, hidden)
+        self.register_buffer("low", torch.as_tensor(low, dtype=torch.float32))
+        self.register_buffer("high", torch.as_tensor(high, dtype=torch.float32))
+
+    def squash(self, raw: torch.Tensor, j: int) -> torch.Tensor:
+        n = self.n_greens[j]
+        return self.low[j, :n] + (self.high[j, :n] - self.low[j, :n]) * torch.sigmoid(raw)
+
+
+class CentralCritics(nn.Module):
+    """One critic per agent over all (normalized) observations and actions: Q [..., N]."""
+
+    def __init__(self, n_agents: int, obs_dim: int, n_greens_max: int, obs_norm: Normalizer,
+                 action_scale_s: float, hidden: Sequence[int] = (256, 256)):
+        super().__init__()
+        self.obs_norm = obs_norm
+        self.action_scale_s = float(action_scale_s)
+        d = n_agents * (obs_dim + n_greens_max)
+        self.nets = nn.ModuleList(mlp(d, 1, hidden) for _ in range(n_agents))
+
+    def features(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        o = self.obs_norm(obs).flatten(-2)
+        a = (action / self.action_scale_s).flatten(-2)
+        return torch.cat([o, a], dim=-1)
+
+    def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        x = self.features(obs, action)
+        return torch.cat([net(x) for net in self.nets], dim=-1)
+
+    def agent(self, obs: torch.Tensor, action: torch.Tensor, j: int) -> torch.Tensor:
+        return self.nets[j](self.features(obs, action)).squeeze(-1)
+
+
+class TruncatedValueNet(nn.Module):
+    """The paper's Q-bar: one network for all agents and phases, with agent and phase codes."""
+
+    def __init__(self, n_agents: int, obs_dim: int, n_greens_max: int, obs_norm: Normalizer,
+                 action_scale_s: float, hidden: Sequence[int] = (256, 256)):
+        super().__init__()
+        self.obs_norm = obs_norm
+        self.n_agents, self.P = n_agents, n_greens_max
+        self.action_scale_s = float(action_scale_s)
+        self.net = mlp(n_agents * (obs_dim + n_greens_max) + n_agents + n_greens_max, 1, hidden)
+
+    def forward(self, obs: torch.Tensor, action: torch.Tensor, agent: torch.Tensor,
+                phase: torch.Tensor) -> torch.Tensor:
+        """Q-bar(s, a, agent, phase) for index tensors ``agent``, ``phase`` of shape [...]."""
+        x = torch.cat([self.obs_norm(obs).flatten(-2), (action / self.action_scale_s).flatten(-2),
+                       nn.functional.one_hot(agent, self.n_agents).float(),
+                       nn.functional.one_hot(phase.clamp_min(0), self.P).float()], dim=-1)
+        return self.net(x).squeeze(-1)

@@ -1,0 +1,292 @@
+"""Training offline MADDPG from a dataset only, top to bottom.
+
+1. load the dataset; with ``ba`` expand it by batch augmentation (write time);
+2. choose the reward: the global reward (cooperative MADDPG), or with ``src`` the surrogate
+   ``alpha r_g + (1 - alpha) min(r_i, c_i)`` (a replay-buffer transform, c_i fitted here);
+3. build actors (bounded around the base plan with ``bounded``, else over the bounds), centralized
+   critics and, with ``tv``, the phase-coded truncated value net and its loss;
+4. gradient steps on uniform minibatches; target networks by TorchRL's ``SoftUpdate``;
+5. every ``eval_every`` steps: export the actors as a plain policy, checkpoint atomically, and (when
+   asked) evaluate the policy in the simulator in a *separate* process on held-out seeds.
+
+No simulator is started in the training process.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from torchrl.objectives import SoftUpdate
+
+from tsc_algos.data.dataset import OfflineDataset
+from tsc_algos.data.transforms import (
+    BatchAugmentation,
+    SurrogateRewardClipping,
+    truncated_value_targets,
+)
+from tsc_algos.maddpg.loss import OfflineMADDPGLoss, TruncatedValueLoss
+from tsc_algos.maddpg.modules import (
+    BoundedActors,
+    CentralCritics,
+    Normalizer,
+    TruncatedValueNet,
+    UnboundedActors,
+)
+from tsc_algos.maddpg.policy import export_policy
+from tsc_env.plan import SignalPlan, atomic_write_text
+
+COMPONENTS = ("bounded", "ba", "src", "tv")
+
+
+@dataclass
+class OfflineConfig:
+    """Hyper-parameters; ``components`` switches the paper's parts for the ablation."""
+
+    components: tuple[str, ...] = COMPONENTS
+    delta_s: float = 10.0
+    gamma: float = 0.9
+    lr_actor: float = 1e-4
+    lr_critic: float = 1e-3
+    tau: float = 0.005
+    batch_size: int = 256
+    iterations: int = 5000
+    eval_every: int = 1000
+    src_alpha: float = 0.5
+    src_quantile: str = "median"
+    seed: int = 0
+    eval_seeds: tuple[int, ...] = (10_000, 10_001, 10_002)
+    scenario: str = "arterial5"
+
+    def __post_init__(self) -> None:
+        bad = [c for c in self.components if c not in COMPONENTS]
+        if bad:
+            raise ValueError(f"unknown components {bad}; valid: {list(COMPONENTS)}")
+        self.components = tuple(self.components)
+        self.eval_seeds = tuple(self.eval_seeds)
+
+    def has(self, component: str) -> bool:
+        return component in self.components
+
+
+@dataclass
+class TrainState:
+    iteration: int = 0
+    curve: list[dict] = field(default_factory=list)
+
+
+def _lost_after(plan: SignalPlan, P: int) -> torch.Tensor:
+    out = torch.zeros(len(plan), P)
+    for j, p in enumerate(plan):
+        for i in range(p.n_greens):
+            out[j, i] = sum(ph.duration_s for ph in p.transitions_after(i))
+    return out
+
+
+def _padded(plan: SignalPlan, values: Callable, P: int) -> torch.Tensor:
+    out = torch.zeros(len(plan), P)
+    for j, p in enumerate(plan):
+        v = values(p)
+        out[j, : len(v)] = torch.as_tensor(v, dtype=torch.float32)
+    return out
+
+
+class OfflineTrainer:
+    """See the module docstring. ``evaluate_fn(policy_path, seeds) -> waiting`` is optional."""
+
+    def __init__(self, dataset: str | os.PathLike | OfflineDataset, base_plan: SignalPlan,
+                 config: OfflineConfig, out_dir: str | os.PathLike,
+                 evaluate_fn: Callable[[str, Sequence[int]], float] | None = None):
+        torch.manual_seed(config.seed)
+        self.config, self.base_plan = config, base_plan
+        self.out = Path(out_dir)
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.evaluate_fn = evaluate_fn
+        ds = dataset if isinstance(dataset, OfflineDataset) else OfflineDataset.open(dataset)
+        if tuple(ds.spec.agents) != tuple(base_plan.tls_ids):
+            raise ValueError(f"dataset agents {ds.spec.agents} differ from the base plan's "
+                             f"{base_plan.tls_ids}")
+        self.spec = ds.spec
+        tr, st = ds.load()
+        original = tr
+        if config.has("ba"):
+            ba = BatchAugmentation(ds.spec.delta_s)
+            tr = ba.expand(tr, st)
+            self.augmentation_factor = ba.factor
+        else:
+            self.augmentation_factor = 1.0
+        N, P, D = len(ds.spec.agents), ds.spec.max_greens, ds.spec.max_obs
+        # the reward every agent's critic learns
+        r_glob = tr["next", "reward"].reshape(-1, 1, 1).expand(-1, N, 1)
+        tr["next", "agents", "reward_global"] = r_glob.clone()
+        if config.has("src"):
+            self.src = SurrogateRewardClipping.fit(original["next", "agents", "reward"],
+                                                   config.src_quantile, config.src_alpha)
+            tr = self.src(tr)
+            reward_key = ("next", "agents", "reward_src")
+        else:
+            self.src = None
+            reward_key = ("next", "agents", "reward_global")
+        rewards = tr.get(reward_key)
+        self.reward_scale = float(rewards.std().clamp_min(1e-3))
+        self.data = tr
+        obs = torch.cat([tr["agents", "observation"], tr["next", "agents", "observation"]])
+        obs_norm = Normalizer(obs.mean(0), obs.std(0))
+
+        n_greens = list(ds.spec.n_greens)
+        if config.has("bounded"):
+            base = _padded(base_plan, lambda p: p.greens_s, P)
+            self.actors = BoundedActors(ds.spec.obs_dims, n_greens, obs_norm, base,
+                                        config.delta_s)
+        else:
+            self.actors = UnboundedActors(ds.spec.obs_dims, n_greens, obs_norm,
+                                          _padded(base_plan, lambda p: p.min_green_s, P),
+                                          _padded(base_plan, lambda p: p.max_green_s, P))
+        scale = float(max(max(p.max_green_s) for p in base_plan))
+        critics = CentralCritics(N, D, P, obs_norm, scale)
+        self.tv_net = TruncatedValueNet(N, D, P, obs_norm, scale) if config.has("tv") else None
+        self.loss = OfflineMADDPGLoss(self.actors, critics, gamma=config.gamma,
+                                      reward_scale=self.reward_scale,
+                                      truncated_values=self.tv_net,
+                                      lost_time_after_green=_lost_after(base_plan, P))
+        self.loss.set_keys(reward=reward_key)
+        self.updater = SoftUpdate(self.loss, tau=config.tau)
+        self.opt_actor = torch.optim.Adam(self.loss.actor_network_params.values(True, True),
+                                          lr=config.lr_actor)
+        self.opt_critic = torch.optim.Adam(self.loss.value_network_params.values(True, True),
+                                           lr=config.lr_critic)
+        if self.tv_net is not None:
+            self.tv_loss = TruncatedValueLoss(self.tv_net, self.reward_scale)
+            self.opt_tv = torch.optim.Adam(self.tv_net.parameters(), lr=config.lr_critic)
+            rows = truncated_value_targets(original, st, ds.spec.n_greens)
+            target = rows["agents", "target_global"]
+            if self.src is not None:  # the same surrogate, applied per step
+                target = self.src.surrogate(rows["agents", "target_local"][..., None],
+                                            rows["agents", "target_global"][:, :1]).squeeze(-1)
+            self.tv_rows = {"obs": st["agents", "observation"][rows["step"]],
+                            "action": original["agents", "action"][rows["transition"]],
+                            "phase": rows["agents", "phase"], "target": target}
+        self.gen = torch.Generator().manual_seed(config.seed)
+        self.state = TrainState()
+        self._resume()
+
+    # -- checkpoints -------------------------------------------------------------------------
+    def _ckpt(self) -> Path:
+        return self.out / "checkpoint.pt"
+
+    def _resume(self) -> None:
+        if not self._ckpt().exists():
+            return
+        ck = torch.load(self._ckpt(), weights_only=False)
+        if ck["config"] != asdict(self.config):
+            raise ValueError(f"{self._ckpt()} was written with another configuration")
+        self.loss.load_state_dict(ck["loss"])
+        self.opt_actor.load_state_dict(ck["opt_actor"])
+        self.opt_critic.load_state_dict(ck["opt_critic"])
+        if self.tv_net is not None:
+            self.tv_net.load_state_dict(ck["tv"])
+            self.opt_tv.load_state_dict(ck["opt_tv"])
+        self.gen.set_state(ck["gen"])
+        self.state = TrainState(ck["iteration"], ck["curve"])
+
+    def _save(self) -> None:
+        ck = {"config": asdict(self.config), "loss": self.loss.state_dict(),
+              "opt_actor": self.opt_actor.state_dict(), "opt_critic": self.opt_critic.state_dict(),
+              "gen": self.gen.get_state(), "iteration": self.state.iteration,
+              "curve": self.state.curve}
+        if self.tv_net is not None:
+            ck["tv"], ck["opt_tv"] = self.tv_net.state_dict(), self.opt_tv.state_dict()
+        tmp = self._ckpt().with_suffix(".tmp")
+        torch.save(ck, tmp)
+        os.replace(tmp, self._ckpt())
+
+    # -- training ----------------------------------------------------------------------------
+    def export(self, path: str | os.PathLike) -> Path:
+        with self.loss.actor_network_params.to_module(self.loss.actor_network):
+            return export_policy(self.loss.actor_network, self.base_plan, self.spec, path,
+                                 {"components": list(self.config.components),
+                                  "iteration": self.state.iteration})
+
+    def step(self) -> dict:
+        cfg = self.config
+        idx = torch.randint(self.data.batch_size[0], (cfg.batch_size,), generator=self.gen)
+        batch = self.data[idx]
+        out = {}
+        if self.tv_net is not None:
+            j = torch.randint(self.tv_rows["phase"].shape[0], (cfg.batch_size,),
+                              generator=self.gen)
+            from tensordict import TensorDict
+
+            tv_batch = TensorDict({"agents": TensorDict({
+                "observation": self.tv_rows["obs"][j], "action": self.tv_rows["action"][j],
+                "phase": self.tv_rows["phase"][j], "target": self.tv_rows["target"][j]},
+                batch_size=[cfg.batch_size, self.tv_rows["phase"].shape[1]])},
+                batch_size=[cfg.batch_size])
+            lt = self.tv_loss(tv_batch)["loss_truncated_value"]
+            self.opt_tv.zero_grad()
+            lt.backward()
+            self.opt_tv.step()
+            out["loss_truncated_value"] = float(lt.detach())
+        losses = self.loss(batch)
+        self.opt_critic.zero_grad()
+        losses["loss_value"].backward()
+        self.opt_critic.step()
+        self.opt_actor.zero_grad()
+        self.loss(batch)["loss_actor"].backward()
+        self.opt_actor.step()
+        self.updater.step()
+        self.state.iteration += 1
+        out.update(loss_value=float(losses["loss_value"].detach()),
+                   loss_actor=float(losses["loss_actor"].detach()))
+        return out
+
+    def train(self, progress: Callable[[int, dict], None] | None = None) -> list[dict]:
+        cfg = self.config
+        while self.state.iteration < cfg.iterations:
+            logs = self.step()
+            it = self.state.iteration
+            if progress:
+                progress(it, logs)
+            if it % cfg.eval_every == 0 or it == cfg.iterations:
+                path = self.export(self.out / f"policy-{it:06d}.pt")
+                row = {"iteration": it, **logs, "policy": str(path)}
+                if self.evaluate_fn is not None:
+                    row["waiting_time_s"] = self.evaluate_fn(str(path), cfg.eval_seeds)
+                self.state.curve.append(row)
+                self._save()
+                atomic_write_text(self.out / "curve.json", json.dumps(self.state.curve, indent=1))
+        self.export(self.out / "policy.pt")
+        return self.state.curve
+
+
+def _evaluate_policy(scenario: str, policy_path: str, seed: int) -> float:
+    from tsc_algos.maddpg.policy import load_policy
+    from tsc_env.env import CycleSignalEnv
+
+    policy = load_policy(policy_path)
+    env = CycleSignalEnv(scenario, plan=policy.base_plan)
+    try:
+        obs, _ = env.reset(seed=seed)
+        while env.agents:
+            obs, _, _, _, _ = env.step(policy(obs))
+        return env.episode_metrics.waiting_time_s
+    finally:
+        env.close()
+
+
+def process_evaluator(scenario: str, workers: int = 2) -> Callable[[str, Sequence[int]], float]:
+    """Evaluate exported policies in fresh worker processes (never in the training process)."""
+    def evaluate(policy_path: str, seeds: Sequence[int]) -> float:
+        with ProcessPoolExecutor(min(workers, len(seeds)),
+                                 mp_context=mp.get_context("spawn")) as pool:
+            vals = list(pool.map(_evaluate_policy, [scenario] * len(seeds),
+                                 [policy_path] * len(seeds), list(seeds)))
+        return float(np.mean(vals))
+    return evaluate

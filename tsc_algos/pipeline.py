@@ -1,0 +1,74 @@
+"""The full two-stage pipeline: NES (recording every query) -> offline MADDPG -> evaluation.
+
+``tsc pipeline --scenario arterial5 --out runs/pipeline`` runs, each stage resumable in its folder:
+
+1. ``nes/``: NES on the current plan (``--budget`` queries), the dataset of all queries;
+2. ``marl/``: offline MADDPG with the chosen components, from that dataset only, around the NES
+   plan (checkpoints are evaluated in separate worker processes);
+3. ``bench/``: current plan, NES plan, the trained controller, and baselines on held-out seeds;
+4. ``report.md``: the table and the figures.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from tsc_algos.maddpg.trainer import OfflineConfig, OfflineTrainer, process_evaluator
+from tsc_algos.nes.run import run_nes
+from tsc_algos.nes.trainer import NESConfig
+from tsc_env.bench import run_bench
+from tsc_env.plan import SignalPlan, atomic_write_text
+from tsc_env.scenarios import get_scenario
+
+
+def run_pipeline(scenario: str, out_dir: str | Path, *, budget: int = 600,
+                 iterations: int = 2000, eval_every: int = 500,
+                 components: Sequence[str] = ("bounded", "ba", "src", "tv"),
+                 seed: int = 0, eval_seeds: Sequence[int] = (10_000, 10_001, 10_002),
+                 baselines: Sequence[str] = ("webster", "max-pressure", "actuated"),
+                 workers: int | None = None,
+                 progress: Callable[[str], None] | None = None) -> dict:
+    say = progress or (lambda msg: None)
+    out = Path(out_dir)
+    sc = get_scenario(scenario)
+    say(f"stage 1: NES, {budget} queries")
+    nes_cfg = NESConfig(budget=budget, seed=seed, eval_seeds=tuple(eval_seeds))
+    nes = run_nes(sc, out / "nes", nes_cfg, workers=workers,
+                  on_generation=lambda r: say(f"NES generation {r['generation']}: "
+                                              f"{r['queries']} queries"))
+    nes_plan = SignalPlan.load(out / "nes" / "plan.json")
+
+    say(f"stage 2: offline MADDPG ({','.join(components) or 'plain'}), {iterations} iterations")
+    cfg = OfflineConfig(components=tuple(components), iterations=iterations,
+                        eval_every=eval_every, seed=seed, eval_seeds=tuple(eval_seeds),
+                        scenario=str(scenario))
+    trainer = OfflineTrainer(out / "nes" / "dataset", nes_plan, cfg, out / "marl",
+                             evaluate_fn=process_evaluator(str(scenario), workers or 2))
+    curve = trainer.train(progress=lambda it, logs: None)
+
+    say("stage 3: evaluation on held-out seeds")
+    controllers = ["current", f"plan:{out / 'nes' / 'plan.json'}",
+                   f"policy:{out / 'marl' / 'policy.pt'}", *baselines]
+    bench = run_bench([str(scenario)], controllers, list(eval_seeds), out / "bench",
+                      workers=workers)
+    names = {controllers[1]: "NES plan", controllers[2]: "offline MADDPG"}
+    lines = [f"# Pipeline report: {sc.name}", "",
+             f"NES: {budget} queries (seed {seed}); offline MADDPG: components "
+             f"{list(components)}, {iterations} iterations, dataset = the NES queries only.",
+             f"Held-out SUMO seeds {list(eval_seeds)}; mean ± std over seeds.", "",
+             "| controller | waiting time (s) | delay (s) | travel time (s) |", "|---|---|---|---|"]
+    for row in bench["rows"]:
+        name = names.get(row["controller"], row["controller"])
+        lines.append(f"| {name} | {row['waiting_time_s']['mean']:.2f} ± "
+                     f"{row['waiting_time_s']['std']:.2f} | {row['delay_s']['mean']:.2f} | "
+                     f"{row['travel_time_s']['mean']:.2f} |")
+    lines += ["", "Offline MADDPG learning curve (mean held-out waiting time of checkpoints):", ""]
+    lines += [f"- iteration {r['iteration']}: {r.get('waiting_time_s', float('nan')):.2f} s"
+              for r in curve]
+    lines += ["", "Figures: `nes/figures/*.png`, `bench/waiting_time.png`."]
+    atomic_write_text(out / "report.md", "\n".join(lines) + "\n")
+    summary = {"nes": nes, "curve": curve, "bench": bench}
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1, default=str))
+    return summary
