@@ -235,11 +235,12 @@ class OfflineTrainer:
             self.opt_tv.step()
             out["loss_truncated_value"] = float(lt.detach())
         losses = self.loss(batch)
+        # one backward for both: loss_value reaches only the critics (targets carry no
+        # gradient), loss_actor only the actors (its critic parameters are detached)
         self.opt_critic.zero_grad()
-        losses["loss_value"].backward()
-        self.opt_critic.step()
         self.opt_actor.zero_grad()
-        self.loss(batch)["loss_actor"].backward()
+        (losses["loss_value"] + losses["loss_actor"]).backward()
+        self.opt_critic.step()
         self.opt_actor.step()
         self.updater.step()
         self.state.iteration += 1
