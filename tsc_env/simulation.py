@@ -264,21 +264,10 @@ class Simulation:
     def signal_state(self, tls_id: str) -> str:
         return self.conn.trafficlight.getRedYellowGreenState(tls_id)
 
-    def phase_index(self, tls_id: str) -> int:
-        return self.conn.trafficlight.getPhase(tls_id)
-
     # -- reading the network -----------------------------------------------------------------
-    def subscribe_lanes(self, lane_ids: Sequence[str], variables: Sequence[int]) -> None:
-        for lane in lane_ids:
-            self.conn.lane.subscribe(lane, list(variables))
-
     def subscribe_edges(self, edge_ids: Sequence[str], variables: Sequence[int]) -> None:
         for edge in edge_ids:
             self.conn.edge.subscribe(edge, list(variables))
-
-    def lane_results(self) -> dict[str, dict[int, float]]:
-        """All lane subscription results of the last step, in one call."""
-        return self.conn.lane.getAllSubscriptionResults()
 
     def read_lanes(self, lane_ids: Sequence[str]) -> np.ndarray:
         """[L, 4] queue, vehicles, mean speed (m/s), waiting (s) of the lanes, read now.
@@ -294,16 +283,6 @@ class Simulation:
         except Exception as exc:
             self._fail(exc, "reading lanes")
 
-    def edge_results(self) -> dict[str, dict[int, float]]:
-        return self.conn.edge.getAllSubscriptionResults()
-
-    def edge_ids(self) -> list[str]:
-        return list(self.conn.edge.getIDList())
-
 
 LANE_QUEUE = tc.LAST_STEP_VEHICLE_HALTING_NUMBER
 """Vehicles with speed < 0.1 m/s on the lane (SUMO's halting definition)."""
-LANE_VEHICLES = tc.LAST_STEP_VEHICLE_NUMBER
-LANE_MEAN_SPEED = tc.LAST_STEP_MEAN_SPEED
-LANE_WAITING = tc.VAR_WAITING_TIME
-"""Sum of the current waiting times of the lane's vehicles (seconds)."""
