@@ -42,3 +42,23 @@ def test_torchrl_policy_example():
 def test_data_worked_example(tmp_path):
     out = run("data_worked_example.py", "--out", str(tmp_path / "we"), "--cycles", "2")
     assert "batch augmentation: factor" in out and "truncated targets of J3" in out
+
+
+def test_nes_fixed_time_example():
+    out = run("nes_fixed_time.py", "--budget", "4", "--pairs", "2", "--minutes", "5")
+    assert "generation  0:" in out and "NES: waiting" in out.replace("    NES", "NES")
+
+
+def test_offline_maddpg_example(tmp_path, arterial5):
+    import dataclasses
+
+    from tsc_algos.data import PlanSource, collect
+
+    sc = dataclasses.replace(arterial5, end_s=arterial5.begin_s + 300, warmup_s=30)
+    plan = sc.current_plan()
+    collect(str(tmp_path / "ds"), sc, [PlanSource(plan.to_json(), 4.0)], [0, 1], workers=1)
+    plan.save(tmp_path / "plan.json")
+    out = run("offline_maddpg.py", "--dataset", str(tmp_path / "ds"), "--base-plan",
+              str(tmp_path / "plan.json"), "--iterations", "4", "--seeds", "3",
+              "--out", str(tmp_path / "marl"))
+    assert "offline MADDPG: waiting" in out and "base plan: waiting" in out
