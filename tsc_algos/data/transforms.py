@@ -20,6 +20,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.envs.transforms import Transform
@@ -149,36 +150,45 @@ def truncated_value_targets(transitions: TensorDictBase, steps: TensorDictBase,
     ``("agents", "target_local")`` / ``("agents", "target_global")`` [M, N]: the mean per-step
     local / global reward from the step to the end of that agent's phase i.
     """
+    starts = transitions["trace", "start"].numpy()
+    lengths = transitions["trace", "length"].numpy()
+    green_all = steps["agents", "green"].numpy()
+    r_loc_all = steps["agents", "reward"].numpy().astype(np.float64)
+    r_glob_all = steps["reward"].numpy().astype(np.float64)
     t_idx, s_idx, phases, tl, tg = [], [], [], [], []
-    for t in range(transitions.batch_size[0]):
-        start, length = int(transitions["trace", "start"][t]), int(
-            transitions["trace", "length"][t])
-        green = steps["agents", "green"][start:start + length].clone()  # [K, N]
-        # a transition step belongs to the phase of the green before it
-        for k in range(length):
-            prev = green[k - 1] if k > 0 else torch.zeros_like(green[0])
-            green[k] = torch.where(green[k] < 0, prev, green[k])
-        r_loc = steps["agents", "reward"][start:start + length].double()  # [K, N]
-        r_glob = steps["reward"][start:start + length].double()           # [K]
+    for t, (start, length) in enumerate(zip(starts.tolist(), lengths.tolist())):
+        green = green_all[start:start + length].copy()              # [K, N]
+        for k in range(1, length):  # a transition step belongs to the phase of the green before
+            green[k] = np.where(green[k] < 0, green[k - 1], green[k])
+        green[0] = np.where(green[0] < 0, 0, green[0])
         K, N = green.shape
-        for k in range(K):
-            t_idx.append(t)
-            s_idx.append(start + k)
-            phases.append(green[k])
-            loc, glob = torch.empty(N, dtype=torch.float64), torch.empty(N, dtype=torch.float64)
-            for j in range(N):
-                end = k
-                while end < K and green[end, j] == green[k, j]:
-                    end += 1
-                loc[j] = r_loc[k:end, j].mean()
-                glob[j] = r_glob[k:end].mean()
-            tl.append(loc)
-            tg.append(glob)
+        loc = np.empty((K, N))
+        glob = np.empty((K, N))
+        r_loc = r_loc_all[start:start + length]
+        r_glob = r_glob_all[start:start + length]
+        for j in range(N):
+            # end of each step's phase segment, then means of suffixes within the segment
+            change = np.flatnonzero(np.diff(green[:, j]) != 0) + 1
+            bounds = np.append(change, K)
+            end = bounds[np.searchsorted(bounds, np.arange(K), side="right")]
+            c_loc = np.concatenate([[0.0], np.cumsum(r_loc[:, j])])
+            c_glob = np.concatenate([[0.0], np.cumsum(r_glob)])
+            n = end - np.arange(K)
+            loc[:, j] = (c_loc[end] - c_loc[:K]) / n
+            glob[:, j] = (c_glob[end] - c_glob[:K]) / n
+        t_idx.append(np.full(K, t))
+        s_idx.append(start + np.arange(K))
+        phases.append(green)
+        tl.append(loc)
+        tg.append(glob)
+    t_idx, s_idx = np.concatenate(t_idx), np.concatenate(s_idx)
+    phases, tl, tg = np.concatenate(phases), np.concatenate(tl), np.concatenate(tg)
     M, N = len(t_idx), len(n_greens)
     return TensorDict({
-        "transition": torch.tensor(t_idx, dtype=torch.int64),
-        "step": torch.tensor(s_idx, dtype=torch.int64),
-        "agents": TensorDict({"phase": torch.stack(phases).long(),
-                              "target_local": torch.stack(tl).float(),
-                              "target_global": torch.stack(tg).float()}, batch_size=[M, N]),
+        "transition": torch.as_tensor(t_idx, dtype=torch.int64),
+        "step": torch.as_tensor(s_idx, dtype=torch.int64),
+        "agents": TensorDict({"phase": torch.as_tensor(phases, dtype=torch.int64),
+                              "target_local": torch.as_tensor(tl, dtype=torch.float32),
+                              "target_global": torch.as_tensor(tg, dtype=torch.float32)},
+                             batch_size=[M, N]),
     }, batch_size=[M])
