@@ -175,3 +175,14 @@ def test_exported_policy_acts_and_falls_back_to_the_base_plan(small_dataset, tmp
                                                                      np.float32))
     env.step(acts)
     env.close()
+
+
+def test_bounded_actor_keeps_each_intersections_cycle():
+    loss = make_loss(delta=5.0)
+    obs = 10 * torch.randn(64, N, D)
+    with loss.actor_network_params.to_module(loss.actor_network):
+        a = loss.actor_network(obs)
+    base = loss.actor_network.base
+    for j, n in enumerate(N_GREENS):
+        if n > 1:
+            torch.testing.assert_close(a[:, j, :n].sum(-1), base[j, :n].sum().expand(64))

@@ -5,8 +5,8 @@ entries of the padded vector) and outputs its greens. Critics are centralized: a
 and all actions. Inputs are normalized with statistics fitted on the dataset (buffers, so a saved
 policy carries them).
 
-- :class:`BoundedActors` (the paper's bounded action): ``greens = base + delta * tanh(f(o))``, so a
-  green never leaves ``[base - delta, base + delta]``; the env's projection then restores the cycle.
+- :class:`BoundedActors` (the paper's bounded action): ``greens = base + d`` with ``|d| <= delta``
+  and, per intersection, ``sum d = 0`` (centered tanh), so the cycle stays the base plan's.
 - :class:`UnboundedActors` (ablation): ``greens = lo + (hi - lo) * sigmoid(f(o))`` over the bounds.
 """
 
@@ -68,7 +68,11 @@ class _Actors(nn.Module):
 
 
 class BoundedActors(_Actors):
-    """greens = base + delta * tanh(f(o)): never more than ``delta`` seconds from the base plan."""
+    """greens = base + d, d = (delta / 2) (tanh(f(o)) - mean tanh(f(o))): never more than
+    ``delta`` seconds from the base plan, and the deviations of an intersection sum to zero, so the
+    greens keep the base plan's (shared) cycle. Without the centering an actor can learn changes
+    of the cycle that the shared-cycle env undoes by its projection (the NES data contains other
+    cycles than the base plan's)."""
 
     def __init__(self, obs_dims, n_greens, obs_norm, base_greens: torch.Tensor, delta_s: float,
                  hidden=(64, 64)):
@@ -78,7 +82,11 @@ class BoundedActors(_Actors):
 
     def squash(self, raw: torch.Tensor, j: int) -> torch.Tensor:
         n = self.n_greens[j]
-        return self.base[j, :n] + self.delta_s * torch.tanh(raw)
+        t = torch.tanh(raw)
+        if n > 1:
+            t = t - t.mean(-1, keepdim=True)
+            return self.base[j, :n] + 0.5 * self.delta_s * t
+        return self.base[j, :n] + self.delta_s * t
 
 
 class UnboundedActors(_Actors):
