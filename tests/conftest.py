@@ -43,7 +43,7 @@ def user_model(tmp_path_factory) -> Path:
     subprocess.run([sys.executable, str(Path(sumo_home()) / "tools" / "randomTrips.py"),
                     "-n", str(d / "grid.net.xml"), "-o", str(d / "grid.rou.xml"), "-b", "0",
                     "-e", "600", "-p", "2.5", "--seed", "1", "--fringe-factor", "10",
-                    "--validate"], check=True, capture_output=True)
+                    "--validate"], check=True, capture_output=True, cwd=d)
     (d / "grid.sumocfg").write_text(
         "<configuration><input><net-file value=\"grid.net.xml\"/>"
         "<route-files value=\"grid.rou.xml\"/></input>"
