@@ -268,18 +268,10 @@ class OfflineTrainer:
 
 
 def _evaluate_policy(scenario: str, policy_path: str, seed: int) -> float:
-    from tsc_algos.maddpg.policy import load_policy
-    from tsc_env.env import CycleSignalEnv
+    """Mean waiting of one episode of the exported policy (the bench's episode runner)."""
+    from tsc_env.bench import run_episode
 
-    policy = load_policy(policy_path)
-    env = CycleSignalEnv(scenario, plan=policy.base_plan)
-    try:
-        obs, _ = env.reset(seed=seed)
-        while env.agents:
-            obs, _, _, _, _ = env.step(policy(obs))
-        return env.episode_metrics.waiting_time_s
-    finally:
-        env.close()
+    return run_episode(scenario, f"policy:{policy_path}", seed)["waiting_time_s"]
 
 
 def process_evaluator(scenario: str, workers: int = 2) -> Callable[[str, Sequence[int]], float]:

@@ -89,6 +89,15 @@ def run_nes(scenario: str | Scenario, out_dir: str | Path, config: NESConfig, *,
     return summary
 
 
+def _save(fig, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
 def plot_nes(history: list[dict], fitness: str, fig_dir: Path, n_first: int) -> list[Path]:
     """The paper's three NES figures from the run's history."""
     import matplotlib
@@ -109,10 +118,7 @@ def plot_nes(history: list[dict], fitness: str, fig_dir: Path, n_first: int) -> 
     ax.set_ylabel(f"{fitness} (lower is better)")
     ax.set_title("NES learning curve")
     ax.legend()
-    paths.append(fig_dir / "waiting_vs_queries.png")
-    fig.tight_layout()
-    fig.savefig(paths[-1], dpi=120)
-    plt.close(fig)
+    paths.append(_save(fig, fig_dir / "waiting_vs_queries.png"))
 
     fig, ax = plt.subplots(figsize=(6, 4))
     mq = [(r["queries"], m["cycle_s"]) for r in history for m in r["members"]]
@@ -122,10 +128,7 @@ def plot_nes(history: list[dict], fitness: str, fig_dir: Path, n_first: int) -> 
     ax.set_ylabel("cycle length (s)")
     ax.set_title("Cycle length during learning")
     ax.legend()
-    paths.append(fig_dir / "cycle_vs_queries.png")
-    fig.tight_layout()
-    fig.savefig(paths[-1], dpi=120)
-    plt.close(fig)
+    paths.append(_save(fig, fig_dir / "cycle_vs_queries.png"))
 
     members = [m for r in history for m in r["members"]]
     greens = np.array([m["greens"][:n_first] for m in members])
@@ -138,8 +141,5 @@ def plot_nes(history: list[dict], fitness: str, fig_dir: Path, n_first: int) -> 
         ax.set_xlabel(f"phase {i + 1} ratio (green / cycle)")
     np.atleast_1d(axes)[0].set_ylabel(fitness)
     fig.suptitle("Intersection 1: phase ratios against waiting time")
-    paths.append(fig_dir / "phase_ratio_intersection1.png")
-    fig.tight_layout()
-    fig.savefig(paths[-1], dpi=120)
-    plt.close(fig)
+    paths.append(_save(fig, fig_dir / "phase_ratio_intersection1.png"))
     return paths
