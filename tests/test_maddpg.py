@@ -186,3 +186,30 @@ def test_bounded_actor_keeps_each_intersections_cycle():
     for j, n in enumerate(N_GREENS):
         if n > 1:
             torch.testing.assert_close(a[:, j, :n].sum(-1), base[j, :n].sum().expand(64))
+
+
+def test_last_greens_are_dropped_from_every_input():
+    from tsc_algos.maddpg.modules import last_greens_mask
+
+    # layout per agent: features..., n last greens / C, time fraction
+    mask = last_greens_mask([5, 4], [2, 1], 6, "default")
+    np.testing.assert_array_equal(mask.numpy(), [[1, 1, 0, 0, 1, 1], [1, 1, 0, 1, 1, 1]])
+    assert last_greens_mask([5], [2], 5, "my_module:obs").all()  # custom: nothing dropped
+    norm = Normalizer(torch.zeros(2, 6), torch.ones(2, 6), mask)
+    base = torch.tensor([[30.0, 20.0], [25.0, 0.0]])
+    actors = BoundedActors([5, 4], [2, 1], norm, base, 5.0, hidden=(8,))
+    obs = torch.randn(16, 2, 6)
+    moved = obs.clone()
+    moved[:, 0, 2:4] += 50.0   # agent 0's last greens
+    moved[:, 1, 2] -= 50.0     # agent 1's last green
+    torch.testing.assert_close(actors(obs), actors(moved))
+    moved[:, 0, 0] += 1.0      # a lane feature still matters
+    assert not torch.allclose(actors(obs)[:, 0], actors(moved)[:, 0])
+
+
+def test_policies_saved_without_a_mask_still_load():
+    norm = Normalizer(torch.zeros(2, 3), torch.ones(2, 3))
+    state = {k: v for k, v in norm.state_dict().items() if k != "mask"}
+    fresh = Normalizer(torch.zeros(2, 3), torch.ones(2, 3), torch.zeros(2, 3))
+    fresh.load_state_dict(state)
+    assert fresh.mask.eq(1).all()

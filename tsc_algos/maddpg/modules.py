@@ -28,15 +28,44 @@ def mlp(n_in: int, n_out: int, hidden: Sequence[int] = (128, 128)) -> nn.Sequent
 
 
 class Normalizer(nn.Module):
-    """(x - mean) / std with statistics as buffers (fitted on the dataset)."""
+    """``mask * (x - mean) / std`` with statistics as buffers (fitted on the dataset).
 
-    def __init__(self, mean: torch.Tensor, std: torch.Tensor):
+    ``mask`` (same shape, 1 = keep, 0 = drop) removes features from every network's input; the
+    trainer drops the observation's *last greens* with it (see :func:`last_greens_mask`).
+    """
+
+    def __init__(self, mean: torch.Tensor, std: torch.Tensor, mask: torch.Tensor | None = None):
         super().__init__()
         self.register_buffer("mean", torch.as_tensor(mean, dtype=torch.float32))
         self.register_buffer("std", torch.as_tensor(std, dtype=torch.float32).clamp_min(1e-3))
+        mask = torch.ones_like(self.mean) if mask is None else torch.as_tensor(
+            mask, dtype=torch.float32)
+        self.register_buffer("mask", mask.expand_as(self.mean).clone())
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return (x - self.mean) / self.std
+        return (x - self.mean) / self.std * self.mask
+
+    def _load_from_state_dict(self, state_dict, prefix, *args, **kwargs):
+        # policies saved before the mask existed kept every feature
+        state_dict.setdefault(prefix + "mask", torch.ones_like(state_dict[prefix + "mean"]))
+        super()._load_from_state_dict(state_dict, prefix, *args, **kwargs)
+
+
+def last_greens_mask(obs_dims: Sequence[int], n_greens: Sequence[int], max_obs: int,
+                     observation: str) -> torch.Tensor:
+    """[N, D] mask that drops each agent's *last greens* from a named observation layout.
+
+    In data recorded under fixed-time plans (NES queries) the last greens equal the cycle's
+    action on every transition, so a critic that sees both cannot tell the action's effect from
+    the observation's, and an actor that deviates from its last greens leaves the data entirely.
+    The named layouts (``default``, ``queue``, ``pressure``) end with ``n`` last greens / C, then
+    the time fraction. For a custom observation nothing is dropped.
+    """
+    mask = torch.ones(len(obs_dims), max_obs)
+    if observation in ("default", "queue", "pressure"):
+        for j, (d, n) in enumerate(zip(obs_dims, n_greens)):
+            mask[j, d - n - 1: d - 1] = 0.0
+    return mask
 
 
 class _Actors(nn.Module):

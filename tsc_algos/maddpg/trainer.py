@@ -39,6 +39,7 @@ from tsc_algos.maddpg.modules import (
     Normalizer,
     TruncatedValueNet,
     UnboundedActors,
+    last_greens_mask,
 )
 from tsc_algos.maddpg.policy import export_policy
 from tsc_env.plan import SignalPlan, atomic_write_text
@@ -64,6 +65,12 @@ class OfflineConfig:
     seed: int = 0
     eval_seeds: tuple[int, ...] = (10_000, 10_001, 10_002)
     scenario: str = "arterial5"
+    mask_last_greens: bool = True
+    """Drop the observation's last greens from the networks' inputs (see ``last_greens_mask``)."""
+    torch_threads: int = 1
+    """Intra-op threads of the training process. One is the default: the networks are small,
+    and on a 2-core machine that also runs SUMO workers two threads spin against them (measured:
+    10x slower steps under load, see docs/benchmarks.md)."""
 
     def __post_init__(self) -> None:
         bad = [c for c in self.components if c not in COMPONENTS]
@@ -105,6 +112,8 @@ class OfflineTrainer:
                  config: OfflineConfig, out_dir: str | os.PathLike,
                  evaluate_fn: Callable[[str, Sequence[int]], float] | None = None):
         torch.manual_seed(config.seed)
+        if config.torch_threads > 0:
+            torch.set_num_threads(config.torch_threads)
         self.config, self.base_plan = config, base_plan
         self.out = Path(out_dir)
         self.out.mkdir(parents=True, exist_ok=True)
@@ -138,7 +147,9 @@ class OfflineTrainer:
         self.reward_scale = float(rewards.std().clamp_min(1e-3))
         self.data = tr
         obs = torch.cat([tr["agents", "observation"], tr["next", "agents", "observation"]])
-        obs_norm = Normalizer(obs.mean(0), obs.std(0))
+        mask = (last_greens_mask(ds.spec.obs_dims, ds.spec.n_greens, D, ds.spec.observation)
+                if config.mask_last_greens else None)
+        obs_norm = Normalizer(obs.mean(0), obs.std(0), mask)
 
         n_greens = list(ds.spec.n_greens)
         if config.has("bounded"):
@@ -270,8 +281,14 @@ class OfflineTrainer:
 def _evaluate_policy(scenario: str, policy_path: str, seed: int) -> float:
     """Mean waiting of one episode of the exported policy (the bench's episode runner)."""
     from tsc_env.bench import run_episode
+    from tsc_env.controllers.policies import get_controller
+    from tsc_env.scenarios import get_scenario
 
-    return run_episode(scenario, f"policy:{policy_path}", seed)["waiting_time_s"]
+    controller = f"policy:{policy_path}"
+    # the env runs around the policy's base plan (its shared cycle and warm-up plan), as in
+    # ``tsc bench``; without it the env would use the scenario's current plan and its cycle
+    plan = get_controller(controller).plan(get_scenario(scenario))
+    return run_episode(scenario, controller, seed, plan.to_json())["waiting_time_s"]
 
 
 def process_evaluator(scenario: str, workers: int = 2) -> Callable[[str, Sequence[int]], float]:

@@ -1,0 +1,217 @@
+"""Ablation of offline MADDPG's components: learning curves of evaluated waiting time.
+
+    python benchmarks/offline_ablation.py --dataset runs/nes/dataset \\
+        --base-plan runs/nes/plan.json --out runs/ablation --seeds 0 1 2 \\
+        --iterations 1000 --eval-every 250
+
+Every variant (default: the eight on/off combinations of ``bounded``, ``ba`` and ``src``, plus
+the full method with ``tv``) is trained from the dataset only, once per training seed, in worker
+processes (one torch thread each); every checkpoint's exported policy is then evaluated in the
+simulator on the evaluation seeds (separate SUMO runs, the same seeds for every variant: common
+random numbers). The base (NES) plan and the current plan are evaluated on the same seeds as
+reference lines.
+
+A variant is ``NAME=COMPONENTS[;key=value...]``, components joined by ``+`` (empty for plain
+MADDPG), keys from :class:`tsc_algos.maddpg.OfflineConfig`, e.g.
+``full-d5=bounded+ba+src+tv;delta_s=5``.
+
+Resumable: each run's trainer resumes from its checkpoint, each evaluated (checkpoint, seed) is
+stored in the run's ``evals.json``; the summary ``ablation.json`` (atomic) and the figure are
+rewritten as runs finish. Validation vs reporting: choose settings on other seeds than the ones
+you report (``--eval-seeds``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import multiprocessing as mp
+import os
+import platform
+import sys
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import fields
+from pathlib import Path
+
+import numpy as np
+
+from tsc_env.plan import atomic_write_text
+
+COMPONENT_FLAGS = ("bounded", "ba", "src")
+
+
+def default_variants() -> list[str]:
+    out = []
+    for on in itertools.product((True, False), repeat=3):
+        comps = [c for c, f in zip(COMPONENT_FLAGS, on) if f]
+        out.append(f"{'+'.join(comps) or 'plain'}={'+'.join(comps)}")
+    out.insert(0, "full(+tv)=bounded+ba+src+tv")
+    return out
+
+
+def parse_variant(text: str) -> tuple[str, dict]:
+    """``NAME=COMPONENTS[;k=v...]`` -> (name, OfflineConfig overrides)."""
+    from tsc_algos.maddpg import OfflineConfig
+
+    if "=" not in text:
+        raise ValueError(f"variant {text!r}: expected NAME=COMPONENTS[;key=value...]")
+    name, rest = text.split("=", 1)
+    comps, *pairs = rest.split(";")
+    overrides: dict = {"components": tuple(c for c in comps.split("+") if c)}
+    types = {f.name: f.type for f in fields(OfflineConfig)}
+    for pair in pairs:
+        k, _, v = pair.partition("=")
+        if k not in types or k in ("components", "seed", "eval_seeds", "scenario"):
+            raise ValueError(f"variant {text!r}: unknown or fixed key {k!r}; valid: "
+                             f"{sorted(set(types) - {'components', 'seed', 'eval_seeds'})}")
+        overrides[k] = type(getattr(OfflineConfig(), k))(v)
+    OfflineConfig(**overrides)  # validates the components now, before any work
+    return name, overrides
+
+
+def _train_and_evaluate(dataset: str, base_plan: str, run_dir: str, overrides: dict, seed: int,
+                        iterations: int, eval_every: int, eval_seeds: list[int],
+                        scenario: str) -> dict:
+    """One training run, then the simulator evaluation of each of its checkpoints."""
+    import torch
+
+    from tsc_algos.maddpg import OfflineConfig, OfflineTrainer
+    from tsc_env.plan import SignalPlan
+
+    torch.set_num_threads(1)
+    cfg = OfflineConfig(**overrides, iterations=iterations, eval_every=eval_every, seed=seed,
+                        scenario=scenario)
+    out = Path(run_dir)
+    if not (out / "policy.pt").exists():
+        OfflineTrainer(dataset, SignalPlan.load(base_plan), cfg, out).train()
+    from tsc_env.bench import run_episode
+
+    plan_json = SignalPlan.load(base_plan).to_json()  # the env runs around the policy's plan
+    path = out / "evals.json"
+    evals = json.loads(path.read_text()) if path.exists() else {}
+    for it in range(eval_every, iterations + 1, eval_every):
+        pol = out / f"policy-{it:06d}.pt"
+        for s in eval_seeds:
+            key = f"{it}|{s}"
+            if key not in evals:
+                evals[key] = run_episode(scenario, f"policy:{pol}", s, plan_json)[
+                    "waiting_time_s"]
+                atomic_write_text(path, json.dumps(evals, indent=1))
+    curve = {it: float(np.mean([evals[f"{it}|{s}"] for s in eval_seeds]))
+             for it in range(eval_every, iterations + 1, eval_every)}
+    return {"run_dir": run_dir, "seed": seed, "curve": curve}
+
+
+def _reference(scenario: str, controller: str, seed: int) -> float:
+    from tsc_env.bench import run_episode
+    from tsc_env.controllers.policies import get_controller
+    from tsc_env.scenarios import get_scenario
+
+    plan = get_controller(controller).plan
+    plan_json = plan(get_scenario(scenario)).to_json() if plan is not None else None
+    return run_episode(scenario, controller, seed, plan_json)["waiting_time_s"]
+
+
+def plot(summary: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 5))
+    for name, v in summary["variants"].items():
+        runs = [r["curve"] for r in v["runs"]]
+        if not runs:
+            continue
+        its = sorted(int(i) for i in runs[0])
+        ys = np.array([[r[str(i)] if str(i) in r else r[i] for i in its] for r in runs])
+        m, s = ys.mean(0), ys.std(0)
+        line, = ax.plot(its, m, marker="o", ms=3, label=f"{name} (n={len(runs)})")
+        ax.fill_between(its, m - s, m + s, color=line.get_color(), alpha=0.12)
+    for ref, style in (("base plan", "k--"), ("current plan", "k:")):
+        if ref in summary["references"]:
+            ax.axhline(summary["references"][ref], color="k",
+                       ls=style[1:], lw=1, label=f"{ref} ({summary['references'][ref]:.2f} s)")
+    ax.set_xlabel("gradient updates")
+    ax.set_ylabel("mean waiting time (s), evaluation seeds")
+    ax.set_title("offline MADDPG ablation (mean ± std over training seeds)")
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--dataset", required=True)
+    p.add_argument("--base-plan", required=True)
+    p.add_argument("--out", default="runs/ablation")
+    p.add_argument("--variants", nargs="+", default=None, help="NAME=COMPONENTS[;k=v...]")
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="training seeds")
+    p.add_argument("--iterations", type=int, default=1000)
+    p.add_argument("--eval-every", type=int, default=250)
+    p.add_argument("--eval-seeds", type=int, nargs="+", default=[10_000, 10_001, 10_002])
+    p.add_argument("--scenario", default="arterial5")
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--json", default=None, help="also copy the summary here")
+    p.add_argument("--figure", default=None, help="also save the figure here")
+    args = p.parse_args()
+
+    variants = dict(parse_variant(v) for v in (args.variants or default_variants()))
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    summary_path = out / "ablation.json"
+    summary = {"command": " ".join(["python", *sys.argv]),
+               "machine": f"{platform.platform()} | {os.cpu_count()} CPUs",
+               "eval_seeds": args.eval_seeds, "training_seeds": args.seeds,
+               "iterations": args.iterations, "eval_every": args.eval_every,
+               "references": {}, "variants": {n: {"config": {k: list(v) if isinstance(v, tuple)
+                                                            else v for k, v in o.items()},
+                                                  "runs": []} for n, o in variants.items()}}
+
+    def save() -> None:
+        text = json.dumps(summary, indent=1)
+        atomic_write_text(summary_path, text)
+        if args.json:
+            atomic_write_text(args.json, text)
+        plot(summary, out / "ablation.png")
+        if args.figure:
+            plot(summary, Path(args.figure))
+
+    ctx = mp.get_context("spawn")
+    with ProcessPoolExecutor(args.workers, mp_context=ctx) as pool:
+        refs = {name: [pool.submit(_reference, args.scenario, c, s) for s in args.eval_seeds]
+                for name, c in (("base plan", f"plan:{args.base_plan}"),
+                                ("current plan", "current"))}
+        jobs = {}
+        for (name, o), seed in itertools.product(variants.items(), args.seeds):
+            run_dir = str(out / name.replace("/", "_") / f"seed{seed}")
+            jobs[pool.submit(_train_and_evaluate, args.dataset, args.base_plan, run_dir, o, seed,
+                             args.iterations, args.eval_every, args.eval_seeds,
+                             args.scenario)] = name
+        for name, futs in refs.items():
+            summary["references"][name] = float(np.mean([f.result() for f in futs]))
+        for fut in as_completed(jobs):
+            res = fut.result()
+            runs = summary["variants"][jobs[fut]]["runs"]
+            runs.append(res)
+            runs.sort(key=lambda r: r["seed"])
+            last = res["curve"][max(res["curve"])]
+            print(f"{jobs[fut]:>22} seed {res['seed']}: "
+                  + " ".join(f"{it}:{w:.2f}" for it, w in res["curve"].items())
+                  + f"  (last {last:.2f})", flush=True)
+            save()
+    save()
+    base = summary["references"]["base plan"]
+    current = summary["references"]["current plan"]
+    print(f"\nreferences: base plan {base:.2f} s, current {current:.2f} s (evaluation seeds)")
+    for name, v in summary["variants"].items():
+        last = [r["curve"][max(r["curve"])] for r in v["runs"]]
+        print(f"{name:>22}: final {np.mean(last):.2f} ± {np.std(last):.2f} s "
+              f"({100 * (np.mean(last) / base - 1):+.1f}% vs base)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
