@@ -2,7 +2,9 @@
 
 ``import tsc_env`` runs :func:`register_all`, after which other code can create the env with
 ``pettingzoo.make("parallel", "tsc/Arterial5-v0")`` (or ``"aec"``), passing any
-:class:`~tsc_env.env.CycleSignalEnv` keyword argument through ``make``.
+:class:`~tsc_env.env.CycleSignalEnv` keyword argument through ``make``. Synthetic grids are
+registered for a few sizes (``tsc/SynthGrid2x2-v0`` ... ``tsc/SynthGrid6x6-v0``); any other
+``grid:RxC[:key=value...]`` goes through ``make(..., scenario="grid:5x7")`` or ``parallel_env``.
 """
 
 from __future__ import annotations
