@@ -7,6 +7,7 @@ on the base install; algorithm commands import their modules when they run.
     tsc evaluate --scenario arterial5 --plan current --seeds 0 1 2 [--json] [--workers N]
     tsc nes --scenario arterial5 --budget 600 --workers 2 --out runs/nes
     tsc bench --scenarios arterial5 cologne8 --controllers current webster --seeds 0 1 2
+    tsc bench --controllers current policy:runs/marl/policy.pt --faults outage:0.2 outage:0.5
     tsc data info runs/nes/dataset
     tsc train-offline --dataset runs/nes/dataset --base-plan runs/nes/plan.json --out runs/marl
     tsc pipeline --scenario arterial5 --out runs/pipeline
@@ -116,15 +117,17 @@ def cmd_nes(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from tsc_env.bench import run_bench
+    from tsc_env.bench import fault_specs, run_bench
 
-    total = len(args.scenarios) * len(args.controllers) * len(args.seeds)
+    specs = fault_specs(args.faults)  # a malformed spec stops here, before any episode
+    total = len(args.scenarios) * len(args.controllers) * len(args.seeds) * len(specs)
     with Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
                   TimeElapsedColumn(), console=console) as bar:
         task = bar.add_task("bench episodes", total=total)
         summary = run_bench(args.scenarios, args.controllers, args.seeds, args.out,
                             workers=args.workers,
-                            progress=lambda key: bar.update(task, advance=1, description=key))
+                            progress=lambda key: bar.update(task, advance=1, description=key),
+                            faults=specs, fault_fill=args.fault_fill)
     Console().print((Path(args.out) / "table.md").read_text())
     console.print(f"{len(summary['rows'])} rows; tables, JSON and plot in {args.out}")
     return 0
@@ -209,9 +212,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--controllers", nargs="+", default=["current", "webster", "max-pressure",
                                                         "actuated", "random"],
                    help="current, webster, max-pressure, actuated, random, plan:PATH, "
+                        "policy:PATH, policy-nofallback:PATH, "
                         "module:callable (callable(env) -> policy)")
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--faults", nargs="+", default=None, metavar="SPEC",
+                   help="camera outages in every env episode, one row set per spec: "
+                        "outage:RATE[:len=L|:fixed=L], schedule:AGENT@FROM-TO[,...], joined by "
+                        "'+'; 'none' for a set without faults (see tsc_env.faults)")
+    p.add_argument("--fault-fill", choices=["zeros", "last"], default="zeros",
+                   help="what a missing observation holds (default zeros)")
     p.add_argument("--out", default="runs/bench")
     p.set_defaults(func=cmd_bench)
 

@@ -6,6 +6,15 @@ once per scenario in the parent and sent to the workers. Results are written aft
 (``results.json``, atomically), so an interrupted bench resumes where it stopped; a worker that dies
 is replaced and its episodes retried. Outputs: ``table.md``, ``table.csv``, ``results.json``
 (mean and std per metric) and ``waiting_time.png``.
+
+Sensor faults (``faults=["outage:0.2", ...]``, ``tsc bench --faults``; :mod:`tsc_env.faults`): every
+env episode runs with the fault model (and ``fault_fill``); each spec is its own set of rows.
+Episode keys then carry the canonical spec and the fill (``arterial5|current|0|faults=outage:0.2|
+fill=zeros``), so episodes with faults never mix with those without (whose keys stay
+``scenario|controller|seed``); the tables get a ``faults`` column, and rows the realized
+``missing_fraction`` (agent-decisions whose observation was missing). Fixed-time controllers do
+not read observations, so faults leave them unchanged, by design; they still run. Controllers that
+SUMO runs outside the env (``actuated``) cannot take camera faults and are refused with them.
 """
 
 from __future__ import annotations
@@ -23,42 +32,104 @@ import numpy as np
 
 from tsc_env.controllers.policies import FixedTimePolicy, get_controller
 from tsc_env.evaluation import default_workers
+from tsc_env.faults import FaultModel, parse_faults
 from tsc_env.metrics import METRIC_NAMES
 from tsc_env.plan import SignalPlan, atomic_write_text
 from tsc_env.scenarios import get_scenario
 
 
-def run_episode(scenario: str, controller: str, seed: int, plan_json: str | None = None) -> dict:
-    """One episode of ``controller`` on ``scenario`` (in this process); its metrics."""
+def run_episode(scenario: str, controller: str, seed: int, plan_json: str | None = None,
+                faults: str | None = None, fault_fill: str = "zeros") -> dict:
+    """One episode of ``controller`` on ``scenario`` (in this process); its metrics, plus the
+    realized ``missing_fraction`` with ``faults`` (a spec string, see :mod:`tsc_env.faults`).
+
+    The env runs around the controller's plan (``plan_json``, or else the controller's own
+    ``plan(scenario)``, e.g. a ``policy:PATH``'s base plan): its shared cycle and warm-up plan.
+    ``run_bench`` makes the plans once in the parent and passes them in."""
     from tsc_env.env import CycleSignalEnv
 
     sc = get_scenario(scenario)
     ctrl = get_controller(controller)
     if ctrl.outside_env is not None:
+        if faults is not None:
+            raise ValueError(f"controller {controller!r} runs outside the env (SUMO's own "
+                             f"detectors); faults={faults!r} cannot apply to it")
         return ctrl.outside_env(sc, seed).to_dict()
-    plan = SignalPlan.from_json(plan_json) if plan_json else None
-    env = CycleSignalEnv(sc, plan=plan, **dict(ctrl.env_kwargs))
+    if plan_json:
+        plan = SignalPlan.from_json(plan_json)
+    else:
+        plan = ctrl.plan(sc) if ctrl.plan is not None else None
+    env = CycleSignalEnv(sc, plan=plan, faults=faults, fault_fill=fault_fill,
+                         **dict(ctrl.env_kwargs))
     try:
         policy = ctrl.make_policy(env) if ctrl.make_policy is not None else FixedTimePolicy(
             env.base_plan)
         if hasattr(policy, "reset"):
             policy.reset()
-        obs, _ = env.reset(seed=seed)
+        obs, infos = env.reset(seed=seed)
+        missing, decisions = 0, 0
         while env.agents:
-            obs, _, _, _, _ = env.step(policy(obs))
-        return env.episode_metrics.to_dict()
+            if faults is not None:
+                missing += sum(bool(i["observation_missing"]) for i in infos.values())
+                decisions += len(infos)
+            obs, _, _, _, infos = env.step(policy(obs))
+        metrics = env.episode_metrics.to_dict()
+        if faults is not None:
+            metrics["missing_fraction"] = missing / max(decisions, 1)
+        return metrics
     finally:
         env.close()
 
 
-def _key(scenario: str, controller: str, seed: int) -> str:
-    return f"{scenario}|{controller}|{seed}"
+def episode_key(scenario: str, controller: str, seed: int, faults: str | None = None,
+                fault_fill: str = "zeros") -> str:
+    """An episode's key in ``results.json`` (without faults the original three fields)."""
+    base = f"{scenario}|{controller}|{seed}"
+    return base if faults is None else f"{base}|faults={faults}|fill={fault_fill}"
+
+
+def fault_specs(faults: str | Sequence[str | None] | None) -> list[str | None]:
+    """The bench's fault settings as canonical specs (``None``: no fault model; ``"none"`` is
+    accepted for it), in order, without repeats; a malformed spec raises ``ValueError``."""
+    if faults is None or isinstance(faults, (str, FaultModel)):
+        faults = [faults]
+    out: list[str | None] = []
+    for f in faults:
+        if isinstance(f, FaultModel):
+            spec = None if f.spec == "none" else f.spec
+        elif f is None or f == "none":
+            spec = None
+        else:
+            spec = parse_faults(f).spec
+        if spec not in out:
+            out.append(spec)
+    return out or [None]
 
 
 def run_bench(scenarios: Sequence[str], controllers: Sequence[str], seeds: Sequence[int],
               out_dir: str | Path, workers: int | None = None, max_retries: int = 3,
-              progress: Callable[[str], None] | None = None) -> dict:
-    """Run every episode not yet in ``out_dir/results.json``; write the tables; return them."""
+              progress: Callable[[str], None] | None = None,
+              faults: str | Sequence[str | None] | None = None,
+              fault_fill: str = "zeros") -> dict:
+    """Run every episode not yet in ``out_dir/results.json``; write the tables; return them.
+
+    ``faults``: one spec or several (each its own rows; ``None``/``"none"``: without faults).
+    """
+    from tsc_env.env import FAULT_FILLS
+
+    specs = fault_specs(faults)
+    if fault_fill not in FAULT_FILLS:
+        raise ValueError(f"fault_fill={fault_fill!r}; valid: {FAULT_FILLS}")
+    for c in controllers:
+        if get_controller(c).outside_env is not None and any(f is not None for f in specs):
+            raise ValueError(f"controller {c!r} runs outside the env (SUMO's own detectors), so "
+                             f"camera faults {[f for f in specs if f]} cannot apply to it; bench "
+                             "it without --faults")
+    for sc_name in scenarios:
+        agents = get_scenario(sc_name).current_plan().tls_ids
+        for f in specs:
+            if f is not None:
+                parse_faults(f).validate(agents)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "results.json"
@@ -68,24 +139,29 @@ def run_bench(scenarios: Sequence[str], controllers: Sequence[str], seeds: Seque
         sc = get_scenario(sc_name)
         for c in controllers:
             ctrl = get_controller(c)
-            if ctrl.plan is not None and any(_key(sc_name, c, s) not in done for s in seeds):
+            if ctrl.plan is not None and any(episode_key(sc_name, c, s, f, fault_fill) not in done
+                                             for s in seeds for f in specs):
                 plans[sc_name, c] = ctrl.plan(sc).to_json()
-    todo = [(sc, c, s) for sc in scenarios for c in controllers for s in seeds
-            if _key(sc, c, s) not in done]
+    todo = [(sc, c, s, f) for sc in scenarios for c in controllers for f in specs for s in seeds
+            if episode_key(sc, c, s, f, fault_fill) not in done]
 
     def record(task, metrics):
-        done[_key(*task)] = {"scenario": task[0], "controller": task[1], "seed": task[2],
-                             **metrics}
+        sc, c, s, f = task
+        entry = {"scenario": sc, "controller": c, "seed": s}
+        if f is not None:
+            entry.update(faults=f, fault_fill=fault_fill)
+        done[episode_key(sc, c, s, f, fault_fill)] = {**entry, **metrics}
         atomic_write_text(path, json.dumps({"episodes": done}, indent=1))
         if progress:
-            progress(_key(*task))
+            progress(episode_key(sc, c, s, f, fault_fill))
 
     attempts = 0
     while todo:
         pool = ProcessPoolExecutor(min(workers or default_workers(), len(todo)),
                                    mp_context=mp.get_context("spawn"))
-        futures = {pool.submit(run_episode, sc, c, s, plans.get((sc, c))): (sc, c, s)
-                   for sc, c, s in todo}
+        futures = {pool.submit(run_episode, sc, c, s, plans.get((sc, c)), f,
+                               fault_fill): (sc, c, s, f)
+                   for sc, c, s, f in todo}
         broken = False
         try:
             pending = set(futures)
@@ -98,48 +174,74 @@ def run_bench(scenarios: Sequence[str], controllers: Sequence[str], seeds: Seque
                         broken = True
         finally:
             pool.shutdown(wait=not broken, cancel_futures=True)
-        todo = [t for t in todo if _key(*t) not in done]
+        todo = [t for t in todo if episode_key(*t[:3], t[3], fault_fill) not in done]
         if todo:
             attempts += 1
             if attempts > max_retries:
                 raise RuntimeError(f"workers died {attempts} times; episodes not run: {todo}")
-    return write_tables(done, scenarios, controllers, seeds, out)
+    return write_tables(done, scenarios, controllers, seeds, out, faults=specs,
+                        fault_fill=fault_fill)
 
 
-def summarize_episodes(done: dict, scenarios, controllers, seeds) -> list[dict]:
+def summarize_episodes(done: dict, scenarios, controllers, seeds,
+                       faults: Sequence[str | None] = (None,),
+                       fault_fill: str = "zeros") -> list[dict]:
+    """Mean and std over seeds per (scenario, controller, fault spec); ``faults`` canonical."""
     rows = []
     for sc in scenarios:
         for c in controllers:
-            eps = [done[_key(sc, c, s)] for s in seeds if _key(sc, c, s) in done]
-            if not eps:
-                continue
-            row = {"scenario": sc, "controller": c, "seeds": [e["seed"] for e in eps]}
-            for m in METRIC_NAMES:
-                v = np.array([e[m] for e in eps], float)
-                row[m] = {"mean": float(v.mean()), "std": float(v.std())}
-            rows.append(row)
+            for f in faults:
+                keys = [episode_key(sc, c, s, f, fault_fill) for s in seeds]
+                eps = [done[k] for k in keys if k in done]
+                if not eps:
+                    continue
+                row = {"scenario": sc, "controller": c, "seeds": [e["seed"] for e in eps]}
+                if f is not None:
+                    row.update(faults=f, fault_fill=fault_fill)
+                for m in METRIC_NAMES:
+                    v = np.array([e[m] for e in eps], float)
+                    row[m] = {"mean": float(v.mean()), "std": float(v.std())}
+                if f is not None:
+                    v = np.array([e.get("missing_fraction", np.nan) for e in eps], float)
+                    row["missing_fraction"] = {"mean": float(v.mean()), "std": float(v.std())}
+                rows.append(row)
     return rows
 
 
-def write_tables(done, scenarios, controllers, seeds, out: Path) -> dict:
-    rows = summarize_episodes(done, scenarios, controllers, seeds)
+def write_tables(done, scenarios, controllers, seeds, out: Path,
+                 faults: Sequence[str | None] = (None,), fault_fill: str = "zeros") -> dict:
+    rows = summarize_episodes(done, scenarios, controllers, seeds, faults, fault_fill)
+    with_faults = any(f is not None for f in faults)
     shown = ("waiting_time_s", "delay_s", "travel_time_s", "arrived", "teleports")
-    md = [f"Seeds {list(seeds)}; mean ± std over seeds (std with ddof=0).", "",
-          "| scenario | controller | " + " | ".join(shown) + " |",
-          "|---|---|" + "---|" * len(shown)]
+    head = f"Seeds {list(seeds)}; mean ± std over seeds (std with ddof=0)."
+    if with_faults:
+        head += (f" Camera faults (tsc_env.faults), fill {fault_fill!r}; missing = realized "
+                 "fraction of agent-decisions with a missing observation.")
+    cols = ["scenario", "controller", *(["faults", "missing"] if with_faults else []), *shown]
+    md = [head, "", "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for r in rows:
-        md.append(f"| {r['scenario']} | {r['controller']} | " + " | ".join(
-            f"{r[m]['mean']:.2f} ± {r[m]['std']:.2f}" for m in shown) + " |")
+        cells = [r["scenario"], r["controller"]]
+        if with_faults:
+            cells += [r.get("faults") or "none",
+                      f"{r['missing_fraction']['mean']:.2f}" if "missing_fraction" in r else "—"]
+        cells += [f"{r[m]['mean']:.2f} ± {r[m]['std']:.2f}" for m in shown]
+        md.append("| " + " | ".join(cells) + " |")
     atomic_write_text(out / "table.md", "\n".join(md) + "\n")
     buf = io.StringIO()
     w = csv.writer(buf)
-    w.writerow(["scenario", "controller", "seeds",
+    extra = ["faults", "fault_fill", "missing_fraction_mean"] if with_faults else []
+    w.writerow(["scenario", "controller", *extra, "seeds",
                 *[f"{m}_{s}" for m in METRIC_NAMES for s in ("mean", "std")]])
     for r in rows:
-        w.writerow([r["scenario"], r["controller"], " ".join(map(str, r["seeds"])),
+        vals = ([r.get("faults") or "none", r.get("fault_fill", ""),
+                 r["missing_fraction"]["mean"] if "missing_fraction" in r else ""]
+                if with_faults else [])
+        w.writerow([r["scenario"], r["controller"], *vals, " ".join(map(str, r["seeds"])),
                     *[r[m][s] for m in METRIC_NAMES for s in ("mean", "std")]])
     atomic_write_text(out / "table.csv", buf.getvalue())
     summary = {"seeds": list(seeds), "rows": rows}
+    if with_faults:
+        summary.update(faults=list(faults), fault_fill=fault_fill)
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1))
     plot_bars(rows, out / "waiting_time.png")
     return summary
@@ -151,15 +253,18 @@ def plot_bars(rows: list[dict], path: Path, metric: str = "waiting_time_s") -> N
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    def label(r: dict) -> str:
+        return r["controller"] + (f" [{r['faults']}]" if r.get("faults") else "")
+
     scenarios = list(dict.fromkeys(r["scenario"] for r in rows))
-    controllers = list(dict.fromkeys(r["controller"] for r in rows))
+    controllers = list(dict.fromkeys(label(r) for r in rows))
     width = 0.8 / max(len(controllers), 1)
     fig, ax = plt.subplots(figsize=(max(6, 1.6 * len(scenarios) * len(controllers) / 2), 4))
     for j, c in enumerate(controllers):
         xs, ys, es = [], [], []
         for i, sc in enumerate(scenarios):
             for r in rows:
-                if r["scenario"] == sc and r["controller"] == c:
+                if r["scenario"] == sc and label(r) == c:
                     xs.append(i + j * width)
                     ys.append(r[metric]["mean"])
                     es.append(r[metric]["std"])

@@ -9,7 +9,10 @@ Agents             one per signalized intersection (its SUMO traffic-light id);
                    arterial5: ``J1`` .. ``J5``
 Action space       ``Box(min_green_s, max_green_s, shape=(n_j,), float32)``: the green durations
                    (seconds) of the agent's next cycle, one per controllable green phase
-Observation space  ``Box`` (see :mod:`tsc_env.observations`; default ``4 L_j + n_j + 1``)
+Observation space  ``Box`` (see :mod:`tsc_env.observations`; default ``4 L_j + n_j + 1``),
+                   plus one trailing element, the missing flag (1.0 = the agent's camera is
+                   down, 0.0 = valid; bounds [0, 1]), only with a fault model (``faults=...``)
+                   or ``missing_flag=True``; without them, shapes are unchanged
 Rewards            ``-(waiting vehicle-seconds in the cycle) / ell(a)``, ``ell(a) = C / delta_s``;
                    ``reward="global"`` (network, default), ``"local"`` (own incoming lanes) or a
                    callable; both are always in ``infos[agent]``
@@ -44,17 +47,35 @@ Arguments of :class:`CycleSignalEnv`:
                   reward too (exact network-wide waiting; reads 3x the edges every second)
 ``warmup_s``      override the scenario's warm-up (seconds)
 ``seed``          seeds the sequence of SUMO seeds used by ``reset()`` without a seed
+``faults``        camera outages (:mod:`tsc_env.faults`): ``None`` (default), a
+                  :class:`~tsc_env.faults.FaultModel` or a spec string (``"outage:0.2"``,
+                  ``"schedule:J1@1800-2400"``); seeded from the reset seed on its own stream,
+                  so the traffic's randomness is unchanged
+``fault_fill``    what a missing observation holds instead of the camera's lane readings
+                  (queue, vehicles, speed, waiting, outgoing vehicles): ``"zeros"`` (default) or
+                  ``"last"`` (the agent's last valid reading at a cycle boundary; zeros if it
+                  has none yet in the episode). The agent's own last greens and the time
+                  fraction are not camera data and stay current. Rewards are never affected
+``missing_flag``  append the missing flag to every observation (default: only with ``faults``)
 ``backend``       ``"libsumo"`` (default, one live env per process) or ``"traci"``
 ================= ===========================================================================
 
 ``infos[agent]`` after every step: ``greens`` (executed, seconds), ``cycle_s``, ``time_s`` (the
 cycle's start), ``reward_local``, ``reward_global``; with ``record_trace`` also ``trace``; after
 the last step also ``episode`` (:mod:`tsc_env.metrics`, from SUMO's tripinfo). ``reset`` gives the
-same numeric keys (the base plan's greens, zero rewards).
+same numeric keys (the base plan's greens, zero rewards). With a fault model or ``missing_flag``
+also ``observation_missing`` (bool: the observation returned with this info is an outage's
+fill), at reset and every step, and the trace gets ``observation_missing`` per sampling step;
+trace observations during an outage are filled like the cycle's observations.
+
+Outage timing: random outages are drawn per cycle (decision ``k``: the observation at reset is
+``k = 0``, the one after step ``k`` is ``k``); a cycle's random state also covers the trace
+samples taken during it. Scheduled windows are checked at each observation's simulation time.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import os
 import shutil
@@ -68,6 +89,7 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
+from tsc_env.faults import FaultModel, FaultStream, resolve_faults
 from tsc_env.metrics import EpisodeMetrics, episode_metrics
 from tsc_env.network import green_movements, lane_edge, network_edges, read_layouts
 from tsc_env.observations import AgentSpec, ObservationFunction, Reading, make_observation
@@ -75,6 +97,9 @@ from tsc_env.plan import IntersectionProgram, PlanError, SignalPlan
 from tsc_env.rewards import RewardFn, cycle_reward, resolve_reward
 from tsc_env.scenarios import Scenario, get_scenario
 from tsc_env.simulation import LANE_QUEUE, Simulation, SimulationConfig
+
+FAULT_FILLS = ("zeros", "last")
+"""What a missing observation's lane readings hold (the ``fault_fill`` argument)."""
 
 
 def default_shared_cycle(plan: SignalPlan) -> int:
@@ -110,10 +135,21 @@ class CycleSignalEnv(ParallelEnv):
         warmup_s: int | None = None,
         seed: int | None = None,
         backend: str = "libsumo",
+        faults: FaultModel | str | None = None,
+        fault_fill: str = "zeros",
+        missing_flag: bool | None = None,
         render_mode: str | None = None,
     ):
         if render_mode is not None:
             raise ValueError(f"render_mode={render_mode!r}; this env renders nothing (None)")
+        self.faults = resolve_faults(faults)
+        if fault_fill not in FAULT_FILLS:
+            raise ValueError(f"fault_fill={fault_fill!r}; valid: {FAULT_FILLS}")
+        if missing_flag is not None and not isinstance(missing_flag, bool):
+            raise ValueError(f"missing_flag={missing_flag!r}; expected True, False or None "
+                             "(None: only with a fault model)")
+        self.fault_fill = fault_fill
+        self.missing_flag = self.faults is not None if missing_flag is None else missing_flag
         if cycle != "shared":
             raise ValueError(f"cycle={cycle!r}; valid: 'shared' (every intersection one cycle)")
         if not (isinstance(delta_s, (int, np.integer)) and delta_s >= 1):
@@ -149,6 +185,8 @@ class CycleSignalEnv(ParallelEnv):
         self.render_mode = None
 
         self.possible_agents = list(self.base_plan.tls_ids)
+        if self.faults is not None:
+            self.faults.validate(self.possible_agents)
         self.agents: list[str] = []
         layouts = read_layouts(self.files.net_file, self.possible_agents)
         self.specs: dict[str, AgentSpec] = {}
@@ -160,7 +198,7 @@ class CycleSignalEnv(ParallelEnv):
                 prog.n_greens, np.asarray(prog.min_green_s, np.float32),
                 np.asarray(prog.max_green_s, np.float32), lay.outgoing_lanes,
                 green_movements(prog, lay))
-        self.observation_spaces = {a: self._observe.space(s) for a, s in self.specs.items()}
+        self.observation_spaces = {a: self._observation_space(s) for a, s in self.specs.items()}
         self.action_spaces = {
             a: spaces.Box(s.min_green_s, s.max_green_s, dtype=np.float32)
             for a, s in self.specs.items()}
@@ -193,6 +231,9 @@ class CycleSignalEnv(ParallelEnv):
             align_to_s=self.scenario.begin_s)
         self._done = True
         self.seed_used: int | None = None
+        self._faults_now: FaultStream | None = None
+        self._cycle_index = 0
+        self._last_valid: dict[str, Reading] = {}
 
     # -- PettingZoo API ----------------------------------------------------------------------
     @functools.cache  # noqa: B019 - the spaces are fixed per env
@@ -223,6 +264,10 @@ class CycleSignalEnv(ParallelEnv):
         elif not isinstance(seed, (int, np.integer)) or isinstance(seed, bool):
             raise ValueError(f"seed={seed!r}; expected an integer")
         self.seed_used = int(seed)
+        self._faults_now = (self.faults.stream(self.possible_agents, self.seed_used, self.n_cycles)
+                            if self.faults is not None else None)
+        self._cycle_index = 0
+        self._last_valid = {}
         self._sim = Simulation(self.sumo_config(self.seed_used)).start()
         sim = self._sim
         sim.subscribe_edges(self._edges, (LANE_QUEUE,))
@@ -234,10 +279,14 @@ class CycleSignalEnv(ParallelEnv):
         self.agents = list(self.possible_agents)
         self._done = False
         lanes = self._read_lanes()
-        obs = {a: self._observation(a, lanes) for a in self.agents}
+        down = {a: self._is_missing(a) for a in self.agents}
+        obs = {a: self._observation(a, lanes, missing=down[a]) for a in self.agents}
         infos = {a: {"greens": self._last_greens[a].copy(), "cycle_s": self.cycle_s,
                      "time_s": self._time, "reward_local": 0.0, "reward_global": 0.0}
                  for a in self.agents}
+        if self.missing_flag:
+            for a in self.agents:
+                infos[a]["observation_missing"] = down[a]
         return obs, infos
 
     def step(self, actions: Mapping[str, Any]):
@@ -256,13 +305,18 @@ class CycleSignalEnv(ParallelEnv):
         edges = self._edges
         wait = np.zeros((n_steps, len(edges)), np.float64)  # halted vehicle-seconds per edge
         trace_obs: dict[str, list[np.ndarray]] = {a: [] for a in self.agents}
+        trace_down: dict[str, list[bool]] = {a: [] for a in self.agents}
         for k in range(n_steps):
             if self.record_trace:
                 lanes = self._read_lanes()
                 for a in self.agents:
-                    trace_obs[a].append(self._observation(a, lanes, cycle_time_s=k * d))
+                    down = self._is_missing(a, cycle_time_s=k * d)
+                    trace_down[a].append(down)
+                    trace_obs[a].append(self._observation(a, lanes, cycle_time_s=k * d,
+                                                          missing=down, remember=False))
             sim.accumulate_edge_halting(min(d, C - k * d), edges, wait[k])
         self._time = sim.time_s
+        self._cycle_index += 1
 
         for a, prog in programs.items():
             self._last_greens[a] = np.asarray(prog.greens_s, np.float32)
@@ -282,10 +336,15 @@ class CycleSignalEnv(ParallelEnv):
             if self.record_trace and self.infos_mode == "full":
                 info["trace"] = self._trace(a, programs[a], trace_obs[a], per_agent[a],
                                             global_wait, t0)
+                if self.missing_flag:
+                    info["trace"]["observation_missing"] = np.array(trace_down[a], bool)
             if truncated and self.infos_mode == "full":
                 info["episode"] = self._metrics.to_dict()
             rewards[a] = float(self._reward_fn(a, r_local, r_global, info))
-            obs[a] = self._observation(a, lanes)
+            down = self._is_missing(a)
+            obs[a] = self._observation(a, lanes, missing=down)
+            if self.missing_flag:
+                info["observation_missing"] = down
             infos[a] = info
         terminations = dict.fromkeys(self.agents, False)
         truncations = dict.fromkeys(self.agents, truncated)
@@ -359,8 +418,28 @@ class CycleSignalEnv(ParallelEnv):
             out["out_vehicles"] = self._sim.read_lanes(self._out_lanes)[:, 1]
         return out
 
+    def _observation_space(self, spec: AgentSpec) -> spaces.Box:
+        """The observation function's Box, with the missing flag's [0, 1] appended if on."""
+        box = self._observe.space(spec)
+        if not self.missing_flag:
+            return box
+        low = np.append(np.asarray(box.low, np.float32).reshape(-1), np.float32(0.0))
+        high = np.append(np.asarray(box.high, np.float32).reshape(-1), np.float32(1.0))
+        return spaces.Box(low, high, dtype=np.float32)
+
+    def _is_missing(self, agent: str, *, cycle_time_s: int = 0) -> bool:
+        """Whether the agent's camera is down for the observation at ``time_s + cycle_time_s``
+        (random outages: the current cycle's state; scheduled windows: that instant)."""
+        if self._faults_now is None:
+            return False
+        return self._faults_now.missing(agent, self._cycle_index, self._time + cycle_time_s)
+
     def _observation(self, agent: str, lanes: Mapping[str, np.ndarray], *,
-                     cycle_time_s: int = 0) -> np.ndarray:
+                     cycle_time_s: int = 0, missing: bool = False,
+                     remember: bool = True) -> np.ndarray:
+        """The agent's observation; during an outage the lane readings are the fill (zeros or
+        the last valid boundary reading). ``remember``: a valid reading becomes the ``last``
+        fill (cycle boundaries only, so the observations never depend on ``record_trace``)."""
         spec, s = self.specs[agent], self._slices[agent]
         t = self._time + cycle_time_s
         sc = self.scenario
@@ -369,7 +448,34 @@ class CycleSignalEnv(ParallelEnv):
                           float(np.clip((t - sc.begin_s) / (sc.end_s - sc.begin_s), 0.0, 1.0)),
                           out_vehicles=(lanes["out_vehicles"][self._out_slices[agent]]
                                         if "out_vehicles" in lanes else None))
-        return self._observe(reading, spec)
+        if missing:
+            reading = self._filled(agent, reading)
+        elif remember and self._faults_now is not None:
+            self._last_valid[agent] = dataclasses.replace(
+                reading, queue=reading.queue.copy(), vehicles=reading.vehicles.copy(),
+                mean_speed_mps=reading.mean_speed_mps.copy(), waiting_s=reading.waiting_s.copy(),
+                out_vehicles=None if reading.out_vehicles is None else
+                reading.out_vehicles.copy())
+        obs = self._observe(reading, spec)
+        if self.missing_flag:
+            obs = np.append(np.asarray(obs, np.float32), np.float32(missing))
+        return obs
+
+    def _filled(self, agent: str, reading: Reading) -> Reading:
+        """``reading`` with its camera data replaced by the fill, marked missing."""
+        last = self._last_valid.get(agent) if self.fault_fill == "last" else None
+        if last is None:
+            def zero(x):
+                return None if x is None else np.zeros_like(x)
+
+            return dataclasses.replace(
+                reading, queue=zero(reading.queue), vehicles=zero(reading.vehicles),
+                mean_speed_mps=zero(reading.mean_speed_mps), waiting_s=zero(reading.waiting_s),
+                out_vehicles=zero(reading.out_vehicles), missing=True)
+        return dataclasses.replace(
+            reading, queue=last.queue, vehicles=last.vehicles,
+            mean_speed_mps=last.mean_speed_mps, waiting_s=last.waiting_s,
+            out_vehicles=last.out_vehicles, missing=True)
 
     def _trace(self, agent: str, prog: IntersectionProgram, obs: list[np.ndarray],
                local: np.ndarray, glob: np.ndarray, t0: int) -> dict[str, np.ndarray]:

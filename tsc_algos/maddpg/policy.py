@@ -3,8 +3,17 @@
 ``export_policy`` saves the actors (their weights, normalization and bounds), the base plan and
 the dataset spec in one ``torch.save`` file; ``load_policy`` rebuilds a callable without the
 training code. An agent whose observation is missing (a camera outage: the observation is
-``None``, contains NaN, or ``missing[agent]`` is set) gets the base plan's greens: the paper's
-fixed-time fallback.
+``None``, contains NaN, ``missing[agent]`` is set, or its trailing missing flag is 1) gets the base
+plan's greens: the paper's fixed-time fallback.
+
+The missing flag: an env with a fault model (``CycleSignalEnv(faults=...)``, see
+:mod:`tsc_env.faults`) appends one element to every observation (1.0 = missing, 0.0 = valid). An
+observation one element longer than the agent's trained observation dim is read as carrying it:
+the flag is stripped before the actor sees the observation. Any other length is refused.
+
+``load_policy(path, fallback=False)`` builds the policy without the fallback (for robustness
+comparisons): a missing agent's actor is fed the env's filled observation as it is (flag
+stripped); an observation that is ``None`` or not finite is then an error.
 """
 
 from __future__ import annotations
@@ -38,25 +47,58 @@ def export_policy(actors: _Actors, base_plan: SignalPlan, spec: DatasetSpec,
 
 
 class DeployedPolicy:
-    """The exported actors as ``policy(observations, missing=None) -> greens`` (seconds)."""
+    """The exported actors as ``policy(observations, missing=None) -> greens`` (seconds).
 
-    def __init__(self, actors: _Actors, base_plan: SignalPlan, agents: list[str], max_obs: int):
+    ``fallback``: an agent whose observation is missing gets the base plan's greens (default);
+    without it, its actor acts on the observation it is given.
+    """
+
+    def __init__(self, actors: _Actors, base_plan: SignalPlan, agents: list[str], max_obs: int,
+                 fallback: bool = True):
+        if not isinstance(fallback, bool):
+            raise ValueError(f"fallback={fallback!r}; expected True or False")
         self.actors = actors.eval()
         self.base_plan = base_plan
         self.agents = agents
         self.max_obs = max_obs
+        self.obs_dims = [int(d) for d in actors.obs_dims]
+        self.fallback = fallback
+
+    def _read(self, agent: str, o, told_missing: bool) -> tuple[np.ndarray | None, bool]:
+        """The observation the actor would see (flag stripped) and whether it is missing."""
+        if o is None:
+            return None, True
+        x = np.asarray(o, np.float32).reshape(-1)
+        dim = self.obs_dims[self.agents.index(agent)]
+        down = bool(told_missing)
+        if x.size == dim + 1:
+            flag = float(x[-1])
+            if np.isfinite(flag) and flag not in (0.0, 1.0):
+                raise ValueError(f"agent {agent!r}: trailing missing flag is {flag!r}; "
+                                 "expected 0.0 (valid) or 1.0 (missing)")
+            x, down = x[:-1], down or flag != 0.0  # 1.0, or NaN: not a valid reading
+        elif x.size != dim:
+            raise ValueError(f"agent {agent!r}: observation has {x.size} elements; the policy "
+                             f"was trained on {dim} (or {dim + 1} with the missing flag)")
+        return x, down or not np.all(np.isfinite(x))
 
     def __call__(self, observations: Mapping[str, np.ndarray],
                  missing: Mapping[str, bool] | None = None) -> dict[str, np.ndarray]:
         obs = torch.zeros(len(self.agents), self.max_obs)
         down = set()
         for j, a in enumerate(self.agents):
-            o = observations.get(a)
-            if o is None or (missing or {}).get(a) or not np.all(np.isfinite(o)):
+            if a not in observations:
+                continue
+            x, is_down = self._read(a, observations[a], (missing or {}).get(a, False))
+            if is_down and self.fallback:
                 down.add(a)
                 continue
-            o = torch.as_tensor(np.asarray(o, np.float32))
-            obs[j, : o.numel()] = o
+            if x is None or not np.all(np.isfinite(x)):
+                what = "None" if x is None else "not finite"
+                raise ValueError(f"agent {a!r}: observation is {what} and the policy has no "
+                                 "fallback (load_policy(..., fallback=True) gives the base "
+                                 "plan's greens instead)")
+            obs[j, : x.size] = torch.as_tensor(x)
         out = {}
         with torch.no_grad():
             for j, a in enumerate(self.agents):
@@ -70,7 +112,9 @@ class DeployedPolicy:
         return out
 
 
-def load_policy(path: str | os.PathLike) -> DeployedPolicy:
+def load_policy(path: str | os.PathLike, fallback: bool = True) -> DeployedPolicy:
+    """The exported policy at ``path``; ``fallback=False``: no fixed-time fallback (see the
+    module docstring)."""
     data = torch.load(Path(path), weights_only=False)
     if data.get("format") != FORMAT:
         raise ValueError(f"{path} is not a tsc policy (format {data.get('format')!r})")
@@ -85,4 +129,4 @@ def load_policy(path: str | os.PathLike) -> DeployedPolicy:
         actors = UnboundedActors(data["obs_dims"], data["n_greens"], norm, torch.zeros(N, P),
                                  torch.zeros(N, P))
     actors.load_state_dict(data["state_dict"])
-    return DeployedPolicy(actors, plan, list(spec.agents), D)
+    return DeployedPolicy(actors, plan, list(spec.agents), D, fallback=fallback)

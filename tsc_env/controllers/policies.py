@@ -15,7 +15,11 @@ name                      what
 ``random``                uniform greens within the bounds (seeded)
 ``plan:PATH``             a fixed-time plan JSON (e.g. the NES result)
 ``policy:PATH``           a trained offline-MADDPG controller (``tsc train-offline``), run around
-                          its base plan (needs the ``algos`` extra)
+                          its base plan (needs the ``algos`` extra); an agent whose observation
+                          is missing (camera outage, ``tsc bench --faults``) gets the base plan's
+                          greens
+``policy-nofallback:PATH`` the same controller without that fallback: a missing agent's actor acts
+                          on the env's filled observation (robustness comparisons)
 ``module:callable``       third-party: ``callable(env) -> policy``
 ========================= ====================================================================
 """
@@ -124,13 +128,14 @@ def get_controller(spec: str) -> Controller:
         return Controller("actuated", outside_env=_actuated)
     if spec == "random":
         return Controller("random", make_policy=RandomPolicy)
-    if spec.startswith("policy:"):
-        path = spec[len("policy:"):]
+    if spec.startswith(("policy:", "policy-nofallback:")):
+        kind, _, path = spec.partition(":")
+        fallback = kind == "policy"
 
-        def load(env, _path=path):
+        def load(env, _path=path, _fallback=fallback):
             from tsc_algos.maddpg.policy import load_policy
 
-            return load_policy(_path)
+            return load_policy(_path, fallback=_fallback)
 
         def base(sc, _path=path):
             from tsc_algos.maddpg.policy import load_policy
@@ -154,7 +159,8 @@ def get_controller(spec: str) -> Controller:
             raise ValueError(f"controller {spec!r}: {attr!r} is not callable")
         return Controller(spec, make_policy=factory)
     raise ValueError(f"unknown controller {spec!r}; valid: current, webster, max-pressure, "
-                     "actuated, random, plan:PATH or module:callable")
+                     "actuated, random, plan:PATH, policy:PATH, policy-nofallback:PATH or "
+                     "module:callable")
 
 
 CONTROLLERS = ("current", "webster", "max-pressure", "actuated", "random")
