@@ -213,3 +213,31 @@ def test_policies_saved_without_a_mask_still_load():
     fresh = Normalizer(torch.zeros(2, 3), torch.ones(2, 3), torch.zeros(2, 3))
     fresh.load_state_dict(state)
     assert fresh.mask.eq(1).all()
+
+
+def test_mean_deviation_term_penalizes_only_the_batch_mean_deviation():
+    torch.manual_seed(0)
+    norm = Normalizer(torch.zeros(N, D), torch.ones(N, D))
+    base = torch.tensor([[30.0, 20.0], [25.0, 25.0], [40.0, 0.0]])
+    actors = BoundedActors(OBS_DIMS, N_GREENS, norm, base, 5.0, hidden=(8,))
+    critics = CentralCritics(N, D, P, norm, 120.0, hidden=(16,))
+    loss = OfflineMADDPGLoss(actors, critics, mean_deviation_weight=3.0)
+    td = batch()
+    out = loss(td)
+    with loss.actor_network_params.to_module(loss.actor_network):
+        acts = loss.actor_network(td["agents", "observation"])
+    want = sum((((acts[:, j, :n] - base[j, :n]) / 5.0).mean(0) ** 2).sum()
+               for j, n in enumerate(N_GREENS))
+    torch.testing.assert_close(out["loss_mean_deviation"], 3.0 * want)
+    # zero-mean deviations (state-dependent only) cost nothing
+    d = torch.tensor([[1.0, -1.0], [-1.0, 1.0]])
+    assert loss.mean_deviation([base[0] + d, base[1] - d, base[2] + 0 * d]).item() == 0.0
+    # it reaches the actors only
+    loss.zero_grad()
+    out["loss_mean_deviation"].backward()
+    assert all(p.grad is None or p.grad.abs().sum() == 0
+               for p in loss.value_network_params.values(True, True))
+    assert any(p.grad is not None and p.grad.abs().sum() > 0
+               for p in loss.actor_network_params.values(True, True))
+    with pytest.raises(ValueError, match="mean_deviation_weight"):
+        OfflineMADDPGLoss(actors, critics, mean_deviation_weight=-1.0)

@@ -55,8 +55,15 @@ class OfflineMADDPGLoss(LossModule):
 
     def __init__(self, actors: _Actors, critics: CentralCritics, *, gamma: float = 0.9,
                  reward_scale: float = 1.0, truncated_values: TruncatedValueNet | None = None,
-                 lost_time_after_green: torch.Tensor | None = None):
+                 lost_time_after_green: torch.Tensor | None = None,
+                 mean_deviation_weight: float = 0.0):
         super().__init__()
+        if mean_deviation_weight and not hasattr(actors, "base"):
+            raise ValueError(f"mean_deviation_weight={mean_deviation_weight}: needs bounded "
+                             "actors (a base plan to deviate from)")
+        if mean_deviation_weight < 0:
+            raise ValueError(f"mean_deviation_weight={mean_deviation_weight}; expected >= 0")
+        self.mean_deviation_weight = float(mean_deviation_weight)
         self.convert_to_functional(actors, "actor_network", create_target_params=True)
         self.convert_to_functional(critics, "value_network", create_target_params=True)
         self.gamma = float(gamma)
@@ -124,9 +131,28 @@ class OfflineMADDPGLoss(LossModule):
                 a_i[..., i, :] = mine[i]
                 q_dev.append(self.value_network.agent(obs, a_i, i))
         loss_actor = -torch.stack(q_dev, -1).mean()
-        return TensorDict({"loss_actor": loss_actor, "loss_value": loss_value,
-                           "pred_value": q.detach().mean(), "target_value": y.mean()},
-                          batch_size=[])
+        out = {"loss_actor": loss_actor, "loss_value": loss_value,
+               "pred_value": q.detach().mean(), "target_value": y.mean()}
+        if self.mean_deviation_weight:
+            out["loss_mean_deviation"] = self.mean_deviation_weight * self.mean_deviation(mine)
+        return TensorDict(out, batch_size=[])
+
+    def mean_deviation(self, mine: list[torch.Tensor]) -> torch.Tensor:
+        """Squared batch-mean deviation from the base plan, per green, in units of delta.
+
+        The base (NES) plan is the best *fixed* plan the data supports; a deviation that is the
+        same in every state is a fixed-plan change, which is where the critic extrapolates
+        (measured: without this term the actor's deviations saturate at constant offsets with
+        almost no state dependence). Penalizing the batch mean leaves the state-dependent part
+        free: the controller adapts around the base plan instead of replacing it.
+        """
+        actors = self.actor_network
+        terms = []
+        for j, a in enumerate(mine):
+            n = actors.n_greens[j]
+            d = (a[..., :n] - actors.base[j, :n]) / actors.delta_s
+            terms.append(d.reshape(-1, n).mean(0).pow(2).sum())
+        return torch.stack(terms).sum()
 
 
 class TruncatedValueLoss(LossModule):

@@ -65,6 +65,9 @@ class OfflineConfig:
     seed: int = 0
     eval_seeds: tuple[int, ...] = (10_000, 10_001, 10_002)
     scenario: str = "arterial5"
+    mean_deviation_weight: float = 0.0
+    """Weight of ``loss_mean_deviation`` (bounded actors): penalizes the batch-mean deviation
+    from the base plan, so the controller adapts around the plan (0 = the paper's loss)."""
     mask_last_greens: bool = True
     """Drop the observation's last greens from the networks' inputs (see ``last_greens_mask``)."""
     torch_threads: int = 1
@@ -166,7 +169,9 @@ class OfflineTrainer:
         self.loss = OfflineMADDPGLoss(self.actors, critics, gamma=config.gamma,
                                       reward_scale=self.reward_scale,
                                       truncated_values=self.tv_net,
-                                      lost_time_after_green=_lost_after(base_plan, P))
+                                      lost_time_after_green=_lost_after(base_plan, P),
+                                      mean_deviation_weight=(config.mean_deviation_weight
+                                                             if config.has("bounded") else 0.0))
         self.loss.set_keys(reward=reward_key)
         self.updater = SoftUpdate(self.loss, tau=config.tau)
         self.opt_actor = torch.optim.Adam(self.loss.actor_network_params.values(True, True),
@@ -250,13 +255,13 @@ class OfflineTrainer:
         # gradient), loss_actor only the actors (its critic parameters are detached)
         self.opt_critic.zero_grad()
         self.opt_actor.zero_grad()
-        (losses["loss_value"] + losses["loss_actor"]).backward()
+        total = sum(v for k, v in losses.items() if k.startswith("loss_"))
+        total.backward()
         self.opt_critic.step()
         self.opt_actor.step()
         self.updater.step()
         self.state.iteration += 1
-        out.update(loss_value=float(losses["loss_value"].detach()),
-                   loss_actor=float(losses["loss_actor"].detach()))
+        out.update({k: float(v.detach()) for k, v in losses.items() if k.startswith("loss_")})
         return out
 
     def train(self, progress: Callable[[int, dict], None] | None = None) -> list[dict]:
