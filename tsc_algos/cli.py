@@ -163,6 +163,7 @@ def cmd_train_offline(args: argparse.Namespace) -> int:
     components = tuple(c for c in args.components.split(",") if c)
     cfg = OfflineConfig(components=components, iterations=args.iterations,
                         eval_every=args.eval_every, delta_s=args.delta, seed=args.seed,
+                        mean_deviation_weight=args.mean_deviation_weight,
                         eval_seeds=tuple(args.eval_seeds), scenario=args.scenario)
     evaluate = process_evaluator(args.scenario, args.workers or 2) if args.evaluate else None
     trainer = OfflineTrainer(args.dataset, SignalPlan.load(args.base_plan), cfg, args.out,
@@ -185,6 +186,7 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
 
     run_pipeline(args.scenario, args.out, budget=args.budget, iterations=args.iterations,
                  eval_every=args.eval_every, seed=args.seed, workers=args.workers,
+                 mean_deviation_weight=args.mean_deviation_weight,
                  progress=lambda msg: console.print(msg))
     Console().print((Path(args.out) / "report.md").read_text())
     return 0
@@ -232,7 +234,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="comma-separated subset of bounded,ba,src,tv ('' for plain MADDPG)")
     p.add_argument("--iterations", type=int, default=5000)
     p.add_argument("--eval-every", type=int, default=1000)
-    p.add_argument("--delta", type=float, default=10.0, help="action bound, seconds")
+    p.add_argument("--delta", type=float, default=5.0, help="action bound, seconds")
+    p.add_argument("--mean-deviation-weight", type=float, default=0.0,
+                   help="weight of loss_mean_deviation (0: the paper's loss; docs/offline.md)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--scenario", default="arterial5")
     p.add_argument("--evaluate", action="store_true",
@@ -245,8 +249,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("pipeline", help="NES -> dataset -> offline MADDPG -> evaluation report")
     p.add_argument("--scenario", default="arterial5")
     p.add_argument("--budget", type=int, default=600)
-    p.add_argument("--iterations", type=int, default=2000)
+    p.add_argument("--iterations", type=int, default=1000)
     p.add_argument("--eval-every", type=int, default=500)
+    p.add_argument("--mean-deviation-weight", type=float, default=0.0,
+                   help="weight of loss_mean_deviation (0: the paper's loss; docs/offline.md)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--out", default="runs/pipeline")

@@ -24,11 +24,11 @@ from tsc_env.scenarios import get_scenario
 
 
 def run_pipeline(scenario: str, out_dir: str | Path, *, budget: int = 600,
-                 iterations: int = 2000, eval_every: int = 500,
+                 iterations: int = 1000, eval_every: int = 500,
                  components: Sequence[str] = ("bounded", "ba", "src", "tv"),
                  seed: int = 0, eval_seeds: Sequence[int] = (10_000, 10_001, 10_002),
                  baselines: Sequence[str] = ("webster", "max-pressure", "actuated"),
-                 workers: int | None = None,
+                 workers: int | None = None, mean_deviation_weight: float = 0.0,
                  progress: Callable[[str], None] | None = None) -> dict:
     say = progress or (lambda msg: None)
     out = Path(out_dir)
@@ -43,7 +43,7 @@ def run_pipeline(scenario: str, out_dir: str | Path, *, budget: int = 600,
     say(f"stage 2: offline MADDPG ({','.join(components) or 'plain'}), {iterations} iterations")
     cfg = OfflineConfig(components=tuple(components), iterations=iterations,
                         eval_every=eval_every, seed=seed, eval_seeds=tuple(eval_seeds),
-                        scenario=str(scenario))
+                        scenario=str(scenario), mean_deviation_weight=mean_deviation_weight)
     trainer = OfflineTrainer(out / "nes" / "dataset", nes_plan, cfg, out / "marl",
                              evaluate_fn=process_evaluator(str(scenario), workers or 2))
     curve = trainer.train(progress=lambda it, logs: None)

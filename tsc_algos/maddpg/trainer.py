@@ -52,7 +52,9 @@ class OfflineConfig:
     """Hyper-parameters; ``components`` switches the paper's parts for the ablation."""
 
     components: tuple[str, ...] = COMPONENTS
-    delta_s: float = 10.0
+    delta_s: float = 5.0
+    """Action bound (seconds). 5 s was the least harmful of 3, 5 and 10 s on validation seeds
+    20000-20002 (docs/offline.md)."""
     gamma: float = 0.9
     lr_actor: float = 1e-4
     lr_critic: float = 1e-3
