@@ -14,6 +14,7 @@ never exist. Durations are integer seconds because SUMO runs with ``--step-lengt
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from collections.abc import Mapping, Sequence
@@ -28,7 +29,17 @@ DEFAULT_MIN_GREEN_S = 5
 DEFAULT_MAX_GREEN_S = 120
 """Default upper bound of every green (seconds); widened to contain the current plan."""
 
+MAX_DURATION_S = 86_400
+"""Longest phase duration or green bound a plan may hold (one day); anything longer is refused."""
+
+SUMO_STATE_CHARS = frozenset("rugGyYoOs")
+"""The characters SUMO 1.28 accepts in a ``<phase state=...>`` (measured: ``R``, ``U``, ``S`` and
+anything else is "Illegal character")."""
+
 PLAN_FORMAT = "tsc-plan/1"
+_PLAN_KEYS = ("format", "metadata", "intersections")
+_PROGRAM_KEYS = ("tls_id", "phases", "green_indices", "min_green_s", "max_green_s")
+_PHASE_KEYS = ("state", "duration_s")
 
 
 class PlanError(ValueError):
@@ -68,6 +79,9 @@ class IntersectionProgram:
 
     def __post_init__(self) -> None:
         n = len(self.green_indices)
+        if not isinstance(self.tls_id, str) or not self.tls_id:
+            raise PlanError(f"intersection id (tls_id) must be a non-empty string, got "
+                            f"{self.tls_id!r}")
         where = f"intersection {self.tls_id!r}"
         if n == 0:
             raise PlanError(f"{where}: the program has no green phase")
@@ -84,13 +98,25 @@ class IntersectionProgram:
         if self.green_indices[0] != 0:
             raise PlanError(f"{where}: the program must start with a green phase")
         for k, p in enumerate(self.phases):
+            if not isinstance(p.state, str) or not p.state or not set(p.state) <= SUMO_STATE_CHARS:
+                raise PlanError(f"{where}: phase {k} state {short_repr(p.state)} must be a "
+                                "non-empty string of SUMO signal characters "
+                                f"{''.join(sorted(SUMO_STATE_CHARS))!r}")
             if not _is_whole(p.duration_s) or p.duration_s < (1 if k in self.green_indices else 0):
-                raise PlanError(f"{where}: phase {k} has duration {p.duration_s!r}; durations are "
-                                "whole seconds, greens at least 1 s")
+                raise PlanError(f"{where}: phase {k} has duration {short_repr(p.duration_s)}; "
+                                "durations are whole seconds, greens at least 1 s")
+            if p.duration_s > MAX_DURATION_S:
+                raise PlanError(f"{where}: phase {k} has duration {short_repr(p.duration_s)} s; at "
+                                f"most {MAX_DURATION_S} s")
+        lengths = [len(p.state) for p in self.phases]
+        if len(set(lengths)) > 1:
+            raise PlanError(f"{where}: phase states have different lengths {lengths}; every "
+                            "phase gives one character per signal link")
         for i, (lo, hi, g) in enumerate(zip(self.min_green_s, self.max_green_s, self.greens_s)):
-            if not (_is_whole(lo) and _is_whole(hi)) or not 1 <= lo <= hi:
-                raise PlanError(f"{where}: green {i} bounds [{lo}, {hi}] s must be whole seconds "
-                                "with 1 <= min <= max")
+            if not (_is_whole(lo) and _is_whole(hi)) or not 1 <= lo <= hi <= MAX_DURATION_S:
+                raise PlanError(f"{where}: green {i} bounds [{short_repr(lo)}, {short_repr(hi)}] "
+                                f"s must be whole seconds with 1 <= min <= max <= "
+                                f"{MAX_DURATION_S}")
             if not lo <= g <= hi:
                 raise PlanError(f"{where}: green {i} lasts {g} s, outside its bounds "
                                 f"[{lo}, {hi}] s")
@@ -170,7 +196,8 @@ class IntersectionProgram:
         if not lo_c <= cycle_s <= hi_c:
             raise PlanError(f"intersection {self.tls_id!r}: cycle {cycle_s} s is infeasible; its "
                             f"greens allow cycles in [{lo_c}, {hi_c}] s")
-        return round_preserving_sum(project_capped_simplex(x, lo, hi, float(total)), lo, hi)
+        return round_preserving_sum(project_capped_simplex(x, lo, hi, float(total)), lo, hi,
+                                    total)
 
     # -- serialization -----------------------------------------------------------------------
     def to_dict(self) -> dict:
@@ -184,36 +211,75 @@ class IntersectionProgram:
 
     @classmethod
     def from_dict(cls, data: Mapping) -> IntersectionProgram:
+        """A program from its JSON object; every malformed field is a :class:`PlanError` that
+        names the intersection, the field and the value."""
         if not isinstance(data, Mapping):
-            raise PlanError(f"each entry of 'intersections' must be an object, got {data!r}")
-        where = f"intersection {data.get('tls_id', '?')!r}"
-        try:
-            return cls(
-                tls_id=str(data["tls_id"]),
-                phases=tuple(Phase(str(p["state"]),
-                                   _whole(p["duration_s"], f"{where} phase {k} duration_s"))
-                             for k, p in enumerate(data["phases"])),
-                green_indices=tuple(_whole(i, f"{where} green_indices")
-                                    for i in data["green_indices"]),
-                min_green_s=tuple(_whole(v, f"{where} min_green_s") for v in data["min_green_s"]),
-                max_green_s=tuple(_whole(v, f"{where} max_green_s") for v in data["max_green_s"]),
-            )
-        except KeyError as err:
-            raise PlanError(f"{where}: missing field {err.args[0]!r}") from None
-        except (TypeError, AttributeError) as err:
-            raise PlanError(f"{where}: malformed program ({err})") from None
+            raise PlanError(f"each entry of 'intersections' must be an object, got "
+                            f"{short_repr(data)}")
+        tls_id = data.get("tls_id", "?")
+        where = f"intersection {short_repr(tls_id)}"
+        _check_keys(data, _PROGRAM_KEYS, where)
+        if not isinstance(tls_id, str) or not tls_id:
+            raise PlanError(f"{where}: field 'tls_id' must be a non-empty string, got "
+                            f"{short_repr(tls_id)}")
+        for key in _PROGRAM_KEYS[1:]:
+            if not isinstance(data[key], list):
+                raise PlanError(f"{where}: field {key!r} must be a list, got "
+                                f"{short_repr(data[key])}")
+        phases = []
+        for k, p in enumerate(data["phases"]):
+            if not isinstance(p, Mapping):
+                raise PlanError(f"{where}: phases[{k}] must be an object with 'state' and "
+                                f"'duration_s', got {short_repr(p)}")
+            _check_keys(p, _PHASE_KEYS, f"{where} phases[{k}]")
+            if not isinstance(p["state"], str):
+                raise PlanError(f"{where}: phase {k} field 'state' must be a string, got "
+                                f"{short_repr(p['state'])}")
+            phases.append(Phase(p["state"], _whole(p["duration_s"], f"{where} phase {k} "
+                                                                    "duration_s")))
+        return cls(
+            tls_id=tls_id,
+            phases=tuple(phases),
+            green_indices=tuple(_whole(i, f"{where} green_indices")
+                                for i in data["green_indices"]),
+            min_green_s=tuple(_whole(v, f"{where} min_green_s") for v in data["min_green_s"]),
+            max_green_s=tuple(_whole(v, f"{where} max_green_s") for v in data["max_green_s"]),
+        )
+
+
+def short_repr(value: object, limit: int = 60) -> str:
+    """``repr`` of a value, cut short (a hostile file may hold megabytes in one field)."""
+    try:
+        text = repr(value)
+    except ValueError:  # an int too long to print
+        return f"<{type(value).__name__} too large to print>"
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def _check_keys(data: Mapping, keys: Sequence[str], where: str,
+                optional: Sequence[str] = ()) -> None:
+    missing = [k for k in keys if k not in data and k not in optional]
+    if missing:
+        raise PlanError(f"{where}: missing field {missing[0]!r}")
+    unknown = sorted(str(k) for k in data if k not in keys)
+    if unknown:
+        raise PlanError(f"{where}: unknown field(s) {unknown}; expected {list(keys)}")
 
 
 def _is_whole(value: object) -> bool:
-    """An int, or a finite float without fraction (never a bool)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+    """An int, or a finite float without fraction (never a bool; any size, no overflow)."""
+    if isinstance(value, (bool, np.bool_)):
         return False
-    return bool(np.isfinite(value)) and float(value) == int(value)
+    if isinstance(value, (int, np.integer)):
+        return True
+    if isinstance(value, (float, np.floating)):
+        return math.isfinite(value) and float(value).is_integer()
+    return False
 
 
 def _whole(value: object, what: str) -> int:
     if not _is_whole(value):
-        raise PlanError(f"{what}: {value!r} is not a whole number")
+        raise PlanError(f"{what}: {short_repr(value)} is not a whole number")
     return int(value)
 
 
@@ -222,10 +288,16 @@ def project_capped_simplex(x: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     """Euclidean projection of ``x`` onto ``{sum y = total, lo <= y <= hi}``.
 
     The solution is ``clip(x - tau, lo, hi)`` for the unique shift ``tau`` that meets the sum; the
-    sum is monotone in ``tau``, so bisection finds it to machine precision.
+    sum is monotone in ``tau``, so bisection finds it to machine precision. The problem is
+    invariant to shifting ``x`` by a constant, so ``x`` is first centred on its median entry:
+    requests like ``[2e15] * n`` then lose no precision to the subtraction of ``tau``.
     """
     if not lo.sum() - 1e-9 <= total <= hi.sum() + 1e-9:
         raise PlanError(f"sum {total} outside [{lo.sum()}, {hi.sum()}]")
+    x = np.asarray(x, dtype=float)
+    if x.size:
+        with np.errstate(over="ignore", invalid="ignore"):
+            x = np.clip(x - np.sort(x)[x.size // 2], -1e300, 1e300)
     left, right = float(np.min(x - hi)), float(np.max(x - lo))
     for _ in range(200):
         tau = 0.5 * (left + right)
@@ -238,24 +310,29 @@ def project_capped_simplex(x: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     return np.clip(x - 0.5 * (left + right), lo, hi)
 
 
-def round_preserving_sum(y: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """Round to integers keeping the (integer) sum and integer bounds: largest remainder."""
-    target = round(float(y.sum()))
+def round_preserving_sum(y: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                         total: int | None = None) -> np.ndarray:
+    """Round to integers keeping the integer sum (``total``, default ``round(sum(y))``) and the
+    integer bounds: largest remainder. Whatever float noise ``y`` carries, the result sums to
+    ``total`` exactly when ``sum(lo) <= total <= sum(hi)``."""
+    target = round(float(y.sum())) if total is None else int(total)
     base = np.clip(np.floor(y + 1e-9), lo, hi)
     short = target - int(base.sum())
     order = np.argsort(-(y - base), kind="stable")
-    for i in order:
-        if short <= 0:
-            break
-        if base[i] < hi[i]:
-            base[i] += 1
-            short -= 1
-    for i in order[::-1]:  # only for float noise that pushed the floor above the target
-        if short >= 0:
-            break
-        if base[i] > lo[i]:
-            base[i] -= 1
-            short += 1
+    while short > 0 and np.any(base < hi):  # one unit per green and pass, largest remainder
+        for i in order:
+            if short <= 0:
+                break
+            if base[i] < hi[i]:
+                base[i] += 1
+                short -= 1
+    while short < 0 and np.any(base > lo):  # float noise that pushed the floor above the target
+        for i in order[::-1]:
+            if short >= 0:
+                break
+            if base[i] > lo[i]:
+                base[i] -= 1
+                short += 1
     return base
 
 
@@ -292,7 +369,9 @@ class SignalPlan:
         if not isinstance(data, Mapping):
             raise PlanError(f"a plan must be a JSON object, got {type(data).__name__}")
         if data.get("format") != PLAN_FORMAT:
-            raise PlanError(f"field 'format' is {data.get('format')!r}; expected {PLAN_FORMAT!r}")
+            raise PlanError(f"field 'format' is {short_repr(data.get('format'))}; expected "
+                            f"{PLAN_FORMAT!r}")
+        _check_keys(data, _PLAN_KEYS, "plan", optional=("metadata",))
         progs = data.get("intersections")
         if not isinstance(progs, list):
             raise PlanError("field 'intersections' must be a list of programs")
@@ -305,13 +384,21 @@ class SignalPlan:
     def from_json(cls, text: str) -> SignalPlan:
         try:
             data = json.loads(text)
-        except json.JSONDecodeError as err:
+        except (ValueError, RecursionError) as err:  # ValueError: also 5000-digit numbers
             raise PlanError(f"plan JSON is malformed: {err}") from None
         return cls.from_dict(data)
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> SignalPlan:
-        return cls.from_json(Path(path).read_text())
+        """A plan from a JSON file; a file that is no plan is a :class:`PlanError` naming it."""
+        try:
+            text = Path(path).read_text()
+        except UnicodeDecodeError as err:
+            raise PlanError(f"{path}: not a plan JSON file (not UTF-8 text: {err})") from None
+        try:
+            return cls.from_json(text)
+        except PlanError as err:
+            raise PlanError(f"{path}: {err}") from None
 
     # -- views -------------------------------------------------------------------------------
     @property
@@ -407,6 +494,37 @@ class SignalPlan:
             if cycle_s is None:
                 raise PlanError(f"the plan's cycles differ ({self.cycles_s}); give cycle_s")
         return self.with_greens({p.tls_id: p.project(p.greens_s, cycle_s) for p in self.programs})
+
+    def check_compatible(self, reference: SignalPlan, what: str = "plan") -> None:
+        """Refuse (:class:`PlanError`) a plan that is not a plan of ``reference``'s network.
+
+        ``reference`` is the network's own plan (``scenario.current_plan()``). The intersections
+        must be the same, and each one's phase sequence (states, which phases are greens, the
+        transition durations) must be the network's; greens and bounds may differ. A plan of
+        another scenario, or for the same ids but other signal programs, is refused here, before
+        SUMO would reject or, worse, silently run it.
+        """
+        ours, theirs = set(self.tls_ids), set(reference.tls_ids)
+        if ours != theirs:
+            raise PlanError(f"{what} is for intersections {sorted(ours)}, the network has "
+                            f"{sorted(theirs)} (missing {sorted(theirs - ours)}, unknown "
+                            f"{sorted(ours - theirs)})")
+        for ref in reference:
+            p, where = self[ref.tls_id], f"{what}, intersection {ref.tls_id!r}"
+            if len(p.phases) != len(ref.phases):
+                raise PlanError(f"{where}: {len(p.phases)} phases; the network's program has "
+                                f"{len(ref.phases)}")
+            for k, (a, b) in enumerate(zip(p.phases, ref.phases)):
+                if a.state != b.state:
+                    raise PlanError(f"{where}: phase {k} state {a.state!r} differs from the "
+                                    f"network's {b.state!r}")
+            if p.green_indices != ref.green_indices:
+                raise PlanError(f"{where}: green phases {list(p.green_indices)} differ from the "
+                                f"network's {list(ref.green_indices)}")
+            for k, (a, b) in enumerate(zip(p.phases, ref.phases)):
+                if k not in ref.green_indices and a.duration_s != b.duration_s:
+                    raise PlanError(f"{where}: transition phase {k} lasts {a.duration_s} s; the "
+                                    f"network's lasts {b.duration_s} s (transitions are fixed)")
 
     # -- export ------------------------------------------------------------------------------
     def to_dict(self) -> dict:

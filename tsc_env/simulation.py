@@ -123,6 +123,13 @@ def _capture_stderr() -> Iterator[list[str]]:
                 sys.stderr.write(text)
 
 
+def _exception_text(exc: BaseException) -> str:
+    """An exception's message; libsumo sometimes raises a bare SWIG proxy whose ``str`` is only
+    ``<libsumo.libsumo.TraCIException; proxy of <Swig Object ...> >`` (then: nothing)."""
+    text = " ".join(str(exc).split())  # SUMO's messages may span lines
+    return "" if "Swig Object" in text else text
+
+
 @dataclass
 class Simulation:
     """A live SUMO run (libsumo or traci) with the few operations the environment needs."""
@@ -130,14 +137,18 @@ class Simulation:
     config: SimulationConfig
     _conn: object = field(default=None, init=False, repr=False)
     _program_flip: dict[str, int] = field(default_factory=dict, init=False, repr=False)
+    _now: int | None = field(default=None, init=False, repr=False)
+    """Simulation time tracked on the Python side (error messages after SUMO died)."""
+    failure: str | None = field(default=None, init=False)
+    """Why the run ended early (SUMO's message), or ``None``; see :meth:`_fail`."""
 
     # -- lifecycle ---------------------------------------------------------------------------
     def start(self) -> Simulation:
         global _LIVE_LIBSUMO
         cfg = self.config
         for f in (cfg.net_file, *cfg.route_files, *cfg.additional_files):
-            if not os.path.exists(f):
-                raise FileNotFoundError(f"SUMO input file not found: {f}")
+            if not os.path.isfile(f):
+                raise FileNotFoundError(f"SUMO input file not found (or not a file): {f}")
         sumo_home()
         cmd = cfg.command(sumo_binary("sumo"))
         if cfg.backend == "libsumo":
@@ -148,12 +159,15 @@ class Simulation:
                     "or pass backend='traci'")
             import libsumo
 
+            failed: Exception | None = None
             with _capture_stderr() as err:
                 try:
                     libsumo.start(cmd)
                 except Exception as exc:
-                    self._conn = None
-                    raise SumoError(self._message(exc, err)) from None
+                    failed = exc
+            if failed is not None:  # ``err`` holds SUMO's stderr only once the capture ended
+                self._conn = None
+                raise SumoError(self._message(failed, err)) from None
             self._conn = libsumo
             _LIVE_LIBSUMO = self
         elif cfg.backend == "traci":
@@ -168,13 +182,24 @@ class Simulation:
         else:
             raise ValueError(f"backend={cfg.backend!r}; valid: 'libsumo', 'traci'")
         self._program_flip = {}
+        self._now = int(cfg.begin_s)
+        self.failure = None
         return self
 
     @staticmethod
     def _message(exc: BaseException, captured: Sequence[str] = ()) -> str:
-        lines = [ln.strip() for text in captured for ln in text.splitlines()
-                 if ln.strip().startswith(("Error", "Quitting"))]
-        own = str(exc)
+        lines: list[str] = []
+        follows_error = False
+        for raw in (ln for text in captured for ln in text.splitlines()):
+            line = raw.strip()
+            if line.startswith(("Error", "Quitting")):
+                lines.append(line)
+                follows_error = line.startswith("Error")
+            elif follows_error and line and raw[:1].isspace():  # " In file '...'", " At line"
+                lines[-1] += " " + line
+            else:
+                follows_error = False
+        own = _exception_text(exc)
         return "; ".join([*lines, own] if own and own != "Process Error" else lines) or repr(exc)
 
     @property
@@ -204,6 +229,9 @@ class Simulation:
     @property
     def conn(self):
         if self._conn is None:
+            if self.failure is not None:
+                raise RuntimeError(f"this SUMO run ended with an error ({self.failure}); start a "
+                                   "new run (env.reset())")
             raise RuntimeError("the simulation is not running; call start() first")
         return self._conn
 
@@ -215,10 +243,12 @@ class Simulation:
 
     def step(self, until_s: int | None = None) -> None:
         """Simulate one second (or up to ``until_s``); SUMO errors become :class:`SumoError`."""
+        conn = self.conn
         try:
-            self.conn.simulationStep(0 if until_s is None else until_s)
+            conn.simulationStep(0 if until_s is None else until_s)
         except Exception as exc:
             self._fail(exc, "during a simulation step")
+        self._now = int(until_s) if until_s else (self._now or 0) + 1
 
     def accumulate_edge_halting(self, seconds: int, edge_ids: Sequence[str],
                                 out: np.ndarray) -> None:
@@ -226,25 +256,35 @@ class Simulation:
         ``out`` (vehicle-seconds). The edges must be subscribed with ``LANE_QUEUE``."""
         step, read = self.conn.simulationStep, self.conn.edge.getAllSubscriptionResults
         n = len(edge_ids)
+        done = 0
         try:
             for _ in range(seconds):
                 step()
+                done += 1  # the seconds simulated, for the error message
                 res = read()
                 out += np.fromiter((res[e][LANE_QUEUE] for e in edge_ids), np.float64, n)
         except Exception as exc:
+            self._now = (self._now or 0) + done
             self._fail(exc, "during a simulation step")
+        self._now = (self._now or 0) + seconds
 
     def _fail(self, exc: BaseException, what: str) -> None:
-        msg = str(exc) or repr(exc)
+        """Close the broken run and raise :class:`SumoError` with SUMO's words and the time.
+
+        Afterwards :attr:`failure` holds the message and every call that needs the run says the
+        run ended with that error (instead of an unrelated libsumo/traci error)."""
+        msg = _exception_text(exc) or f"{type(exc).__name__} (SUMO's message, if any, is on stderr)"
+        when = self._last_time()
+        self.failure = f"SUMO failed {what} at t={when}: {msg}"
         with contextlib.suppress(Exception):
             self.close()
-        raise SumoError(f"SUMO failed {what} at t={self._last_time()}: {msg}") from None
+        raise SumoError(self.failure) from None
 
     def _last_time(self) -> str:
         try:
-            return f"{self.conn.simulation.getTime():.0f} s"
-        except Exception:
-            return "?"
+            return f"{self._conn.simulation.getTime():.0f} s"
+        except Exception:  # SUMO is gone: the last time the Python side knows
+            return f"{self._now} s" if self._now is not None else "?"
 
     # -- signals -----------------------------------------------------------------------------
     def install_cycle(self, program: IntersectionProgram) -> None:

@@ -9,7 +9,12 @@ Sources (all picklable specs, so episodes run in worker processes, one SUMO each
 - NES queries: the NES evaluators call :func:`record_plan_episode` for every member.
 
 Workers write their chunk themselves (atomically); collection resumes by skipping chunks that
-exist, so an interrupted collection loses at most the episodes in flight.
+exist, so an interrupted collection loses at most the episodes in flight, and a rerun records
+exactly the missing ones (chunk ids and episode ids depend only on the source and the seed, so
+nothing is recorded twice). A worker process that dies (killed, crashed) breaks the pool; the
+pool is rebuilt and the episodes without a chunk are run again, up to ``max_retries`` times.
+Plans are checked against the scenario's network in the calling process, before any worker
+starts.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ from __future__ import annotations
 import multiprocessing as mp
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 
 import numpy as np
@@ -115,10 +121,15 @@ def dataset_spec_for(scenario: str | Scenario, **env_kwargs) -> DatasetSpec:
 
 
 def collect(root: str, scenario: str | Scenario, sources: Sequence, seeds: Sequence[int],
-            workers: int | None = None, env_kwargs: dict | None = None) -> OfflineDataset:
+            workers: int | None = None, env_kwargs: dict | None = None,
+            max_retries: int = 3) -> OfflineDataset:
     """Record every (source, seed) episode not yet in the dataset, in worker processes."""
     env_kwargs = dict(env_kwargs or {})
     sc = get_scenario(scenario)
+    network = sc.current_plan()
+    for i, src in enumerate(sources):  # refuse a bad plan here, not in every worker
+        if isinstance(src, PlanSource):
+            SignalPlan.from_json(src.plan_json).check_compatible(network, f"source {i} plan")
     ds = OfflineDataset.create(root, dataset_spec_for(sc, **env_kwargs),
                                {"collection": "collect"})
     tasks = []
@@ -134,9 +145,23 @@ def collect(root: str, scenario: str | Scenario, sources: Sequence, seeds: Seque
         for cid, src, seed, ep in tasks:
             record_episode(str(ds.root), cid, sc, src, seed, ep, env_kwargs)
         return ds
-    with ProcessPoolExecutor(n, mp_context=mp.get_context("spawn")) as pool:
-        futures = [pool.submit(record_episode, str(ds.root), cid, sc, src, seed, ep, env_kwargs)
-                   for cid, src, seed, ep in tasks]
-        for fut in futures:
-            fut.result()
+    for attempt in range(max_retries + 1):
+        todo = [t for t in tasks if not ds.has_chunk(t[0])]
+        if not todo:
+            break
+        broken = False
+        with ProcessPoolExecutor(min(n, len(todo)), mp_context=mp.get_context("spawn")) as pool:
+            futures = [pool.submit(record_episode, str(ds.root), cid, sc, src, seed, ep,
+                                   env_kwargs) for cid, src, seed, ep in todo]
+            for fut in futures:
+                try:
+                    fut.result()
+                except BrokenProcessPool:
+                    broken = True
+        if not broken:
+            break
+        if attempt == max_retries:
+            missing = [t[0] for t in tasks if not ds.has_chunk(t[0])]
+            raise RuntimeError(f"worker processes died {attempt + 1} times; episodes {missing} "
+                               "were not recorded (rerun to resume)")
     return ds

@@ -51,7 +51,7 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
-from tsc_env.plan import atomic_write_text
+from tsc_env.plan import atomic_write_text, short_repr
 
 FORMAT = "tsc-dataset/1"
 
@@ -86,24 +86,45 @@ class DatasetSpec:
 
     @classmethod
     def from_dict(cls, d: Mapping) -> DatasetSpec:
+        """The spec of a ``metadata.json`` object; every malformed field is a
+        :class:`DatasetError` naming it."""
         if not isinstance(d, Mapping):
             raise DatasetError(f"metadata must be a JSON object, got {type(d).__name__}")
         if d.get("format") != FORMAT:
-            raise DatasetError(f"metadata field 'format' is {d.get('format')!r}; expected "
-                               f"{FORMAT!r}")
-        try:
-            spec = cls(str(d["scenario"]), tuple(d["agents"]),
-                       tuple(int(x) for x in d["n_greens"]),
-                       tuple(int(x) for x in d["obs_dims"]), int(d["delta_s"]),
-                       str(d.get("observation", "default")))
-        except (KeyError, TypeError, ValueError) as err:
-            raise DatasetError(f"metadata is malformed: {err!r}") from None
-        n = len(spec.agents)
-        for name in ("n_greens", "obs_dims"):
-            if n == 0 or len(getattr(spec, name)) != n:
-                raise DatasetError(f"metadata field {name!r} has {len(getattr(spec, name))} "
-                                   f"entries for {n} agents")
-        return spec
+            raise DatasetError(f"metadata field 'format' is {short_repr(d.get('format'))}; "
+                               f"expected {FORMAT!r}")
+        for key in ("scenario", "agents", "n_greens", "obs_dims", "delta_s"):
+            if key not in d:
+                raise DatasetError(f"metadata is missing field {key!r}")
+        scenario, agents = d["scenario"], d["agents"]
+        if not isinstance(scenario, str) or not scenario:
+            raise DatasetError(f"metadata field 'scenario' must be a non-empty string, got "
+                               f"{short_repr(scenario)}")
+        if not isinstance(agents, list) or not agents or not all(
+                isinstance(a, str) and a for a in agents):
+            raise DatasetError(f"metadata field 'agents' must be a non-empty list of agent ids "
+                               f"(strings), got {short_repr(agents)}")
+        if len(set(agents)) != len(agents):
+            raise DatasetError(f"metadata field 'agents' repeats an agent: {short_repr(agents)}")
+        n = len(agents)
+        sizes = {}
+        for name, limit in (("n_greens", 64), ("obs_dims", 1_000_000)):
+            v = d[name]
+            if not isinstance(v, list) or not all(_is_count(x, limit) for x in v):
+                raise DatasetError(f"metadata field {name!r} must be a list of whole numbers in "
+                                   f"[1, {limit}], got {short_repr(v)}")
+            if len(v) != n:
+                raise DatasetError(f"metadata field {name!r} has {len(v)} entries for {n} agents")
+            sizes[name] = tuple(int(x) for x in v)
+        if not _is_count(d["delta_s"], 3600):
+            raise DatasetError(f"metadata field 'delta_s' must be a whole number of seconds in "
+                               f"[1, 3600], got {short_repr(d['delta_s'])}")
+        observation = d.get("observation", "default")
+        if not isinstance(observation, str):
+            raise DatasetError(f"metadata field 'observation' must be a string, got "
+                               f"{short_repr(observation)}")
+        return cls(scenario, tuple(agents), sizes["n_greens"], sizes["obs_dims"],
+                   int(d["delta_s"]), observation)
 
     @classmethod
     def from_env(cls, env) -> DatasetSpec:
@@ -112,6 +133,14 @@ class DatasetSpec:
                    tuple(env.specs[a].n_greens for a in env.possible_agents),
                    tuple(int(env.observation_space(a).shape[0]) for a in env.possible_agents),
                    env.delta_s, obs_name)
+
+
+def _is_count(value: object, limit: int) -> bool:
+    """A whole number in [1, limit] (an int or an integral float; never a bool or a string)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    return (isinstance(value, int) or (np.isfinite(value) and float(value).is_integer())) \
+        and 1 <= value <= limit
 
 
 def _pad(rows: Sequence[np.ndarray], width: int, fill=0.0) -> np.ndarray:
@@ -242,25 +271,54 @@ class OfflineDataset:
             (tmp / "chunk.json").write_text(json.dumps(
                 {"id": chunk_id, "transitions": int(transitions.batch_size[0]),
                  "steps": int(steps.batch_size[0]), "files": files, **info}))
-            os.replace(tmp, final)
+            try:
+                os.replace(tmp, final)
+            except OSError:
+                if not (final / "chunk.json").exists():
+                    raise
+                # Another writer finished the same chunk between our check and our rename (a
+                # resumed collection racing a worker the killed run left behind): episodes are
+                # deterministic, so theirs is ours; keep it, drop this copy.
+                shutil.rmtree(tmp, ignore_errors=True)
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
 
     # -- reading -----------------------------------------------------------------------------
     @classmethod
-    def open(cls, root: str | os.PathLike) -> OfflineDataset:
+    def open(cls, root: str | os.PathLike, *, scenario: str | None = None,
+             spec: DatasetSpec | None = None) -> OfflineDataset:
+        """Open a dataset directory; with ``scenario`` (a name) or ``spec`` (what the caller's
+        env produces) a dataset recorded for something else is refused, naming the field."""
         root = Path(root)
         meta = root / "metadata.json"
-        if not meta.exists():
+        if not meta.is_file():
             raise DatasetError(f"{root} is not a dataset (no metadata.json)")
         try:
             data = json.loads(meta.read_text())
-        except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        except (ValueError, RecursionError) as err:  # JSON, UTF-8, 5000-digit numbers
             raise DatasetError(f"{meta} is corrupted: {err}") from None
         if not isinstance(data, dict):
             raise DatasetError(f"{meta} must hold a JSON object, got {type(data).__name__}")
-        return cls(root, DatasetSpec.from_dict(data), data.get("extra", {}))
+        try:
+            found = DatasetSpec.from_dict(data)
+        except DatasetError as err:
+            raise DatasetError(f"{meta}: {err}") from None
+        extra = data.get("extra", {})
+        if not isinstance(extra, dict):
+            raise DatasetError(f"{meta}: metadata field 'extra' must be an object, got "
+                               f"{short_repr(extra)}")
+        if scenario is not None and found.scenario != scenario:
+            raise DatasetError(f"{root} was recorded on scenario {found.scenario!r} (metadata "
+                               f"field 'scenario'), not on {scenario!r}")
+        if spec is not None and found != spec:
+            diff = [f for f in ("scenario", "agents", "n_greens", "obs_dims", "delta_s",
+                                "observation") if getattr(found, f) != getattr(spec, f)]
+            raise DatasetError(f"{root} does not match what was asked for: metadata field(s) "
+                               f"{diff} are " + ", ".join(
+                                   f"{f}={getattr(found, f)!r} (expected {getattr(spec, f)!r})"
+                                   for f in diff))
+        return cls(root, found, extra)
 
     def chunk_ids(self) -> list[str]:
         d = self.root / "chunks"
@@ -268,15 +326,28 @@ class OfflineDataset:
             else []
 
     def chunk_info(self, chunk_id: str) -> dict:
-        return json.loads((self.root / "chunks" / chunk_id / "chunk.json").read_text())
+        path = self.root / "chunks" / chunk_id / "chunk.json"
+        try:
+            info = json.loads(path.read_text())
+        except (OSError, ValueError, RecursionError) as err:
+            raise DatasetError(f"chunk {chunk_id!r} of {self.root}: chunk.json unreadable "
+                               f"({err})") from None
+        if not isinstance(info, dict):
+            raise DatasetError(f"chunk {chunk_id!r} of {self.root}: chunk.json must hold an "
+                               f"object, got {short_repr(info)}")
+        for key in ("transitions", "steps"):
+            if not _is_count(info.get(key), 10**9):
+                raise DatasetError(f"chunk {chunk_id!r} of {self.root}: chunk.json field {key!r} "
+                                   f"must be a positive whole number, got "
+                                   f"{short_repr(info.get(key))}")
+        if not isinstance(info.get("files", {}), dict):
+            raise DatasetError(f"chunk {chunk_id!r} of {self.root}: chunk.json field 'files' "
+                               "must be an object")
+        return info
 
     def _load_chunk(self, chunk_id: str) -> tuple[TensorDict, TensorDict, dict]:
         path = self.root / "chunks" / chunk_id
-        try:
-            info = json.loads((path / "chunk.json").read_text())
-        except (OSError, json.JSONDecodeError, UnicodeDecodeError) as err:
-            raise DatasetError(f"chunk {chunk_id!r} of {self.root}: chunk.json unreadable "
-                               f"({err})") from None
+        info = self.chunk_info(chunk_id)
         for rel, size in info.get("files", {}).items():  # before mapping anything
             f = path / rel
             if not f.is_file() or f.stat().st_size != size:
@@ -293,10 +364,48 @@ class OfflineDataset:
             raise DatasetError(f"chunk {chunk_id!r} of {self.root} is truncated: sizes "
                                f"{tr.batch_size[0]}/{st.batch_size[0]} differ from chunk.json")
         n, P, D = len(self.spec.agents), self.spec.max_greens, self.spec.max_obs
-        if tuple(tr["agents", "action"].shape[1:]) != (n, P) or \
-                tr["agents", "observation"].shape[-1] != D:
+        try:
+            shapes_ok = tuple(tr["agents", "action"].shape[1:]) == (n, P) and \
+                tr["agents", "observation"].shape[-1] == D
+        except KeyError as err:
+            raise DatasetError(f"chunk {chunk_id!r} of {self.root} lacks field {err}") from None
+        if not shapes_ok:
             raise DatasetError(f"chunk {chunk_id!r} has shapes that do not match metadata.json")
+        self._check_values(chunk_id, tr, st)
         return tr, st, info
+
+    def _check_values(self, chunk_id: str, tr: TensorDict, st: TensorDict) -> None:
+        """Refuse a chunk whose numbers cannot have come from an episode, naming the field:
+        NaN/inf, masks that disagree with ``metadata.json``, executed greens that are not
+        positive, cycle lengths that are not positive, trace indices outside the steps table."""
+        where = f"chunk {chunk_id!r} of {self.root}"
+        try:
+            for td in (tr, st):
+                for key, value in td.items(include_nested=True, leaves_only=True):
+                    if value.is_floating_point() and not bool(torch.isfinite(value).all()):
+                        raise DatasetError(f"{where}: field {key} holds NaN or inf")
+            P, D = self.spec.max_greens, self.spec.max_obs
+            pm = torch.from_numpy(_mask(self.spec.n_greens, P))
+            om = torch.from_numpy(_mask(self.spec.obs_dims, D))
+            if not bool((tr["agents", "phase_mask"] == pm).all()):
+                raise DatasetError(f"{where}: field ('agents', 'phase_mask') disagrees with "
+                                   "metadata field 'n_greens'")
+            if not bool((tr["agents", "observation_mask"] == om).all()):
+                raise DatasetError(f"{where}: field ('agents', 'observation_mask') disagrees with "
+                                   "metadata field 'obs_dims'")
+            for key in (("agents", "action"), ("agents", "base_action")):
+                if not bool((tr[key][pm.expand_as(tr[key])] >= 1).all()):
+                    raise DatasetError(f"{where}: field {key} holds a green shorter than 1 s")
+            if not bool((tr["cycle_s"] > 0).all()):
+                raise DatasetError(f"{where}: field ('cycle_s',) holds a non-positive cycle")
+            start, length = tr["trace", "start"], tr["trace", "length"]
+            expected = torch.cat([torch.zeros(1, dtype=length.dtype), length.cumsum(0)[:-1]])
+            if bool((length < 1).any()) or not torch.equal(start, expected) or \
+                    int(length.sum()) != st.batch_size[0]:
+                raise DatasetError(f"{where}: fields ('trace', 'start'/'length') do not index "
+                                   f"its {st.batch_size[0]} steps")
+        except KeyError as err:
+            raise DatasetError(f"{where} lacks field {err}") from None
 
     def iter_chunks(self) -> Iterator[tuple[TensorDict, TensorDict, dict]]:
         for cid in self.chunk_ids():

@@ -1,6 +1,7 @@
 """A complete NES run with its outputs: what ``tsc nes`` and the pipeline call.
 
-Writes into ``out_dir``: ``checkpoint.json`` (atomic, every generation; a rerun resumes from it),
+Writes into ``out_dir``: ``checkpoint.json`` (atomic, every generation; a rerun resumes from it,
+with the CSV log rewritten to the checkpointed generations so that no row is lost or repeated),
 ``plan.json`` and ``plan.add.xml`` (the final plan; plain ``sumo -a plan.add.xml`` runs it),
 ``dataset/`` (every query's cycles and traces, :mod:`tsc_algos.data`), ``log/`` (TorchRL CSV
 logger, TensorBoard too when installed), ``figures/`` (the paper's three:
@@ -36,6 +37,24 @@ def _logger(out_dir: Path):
     return loggers
 
 
+def _scalars(fitness: str) -> tuple[str, ...]:
+    return ("queries", f"mean_{fitness}", f"best_{fitness}", "theta_cycle_s", "grad_norm")
+
+
+def _sync_csv_log(scalars_dir: Path, history: list[dict], fitness: str) -> None:
+    """Make the CSV log hold exactly the checkpointed generations, before logging resumes.
+
+    A run killed between writing its checkpoint and logging that generation would otherwise
+    lose the row; one killed after logging but before the checkpoint would log it twice when
+    the generation is rerun. The rows are what TorchRL's ``CSVLogger`` writes (``step,value``).
+    """
+    for key in _scalars(fitness):
+        path = scalars_dir / f"{key}.csv"
+        if history or path.exists():
+            atomic_write_text(path, "".join(f"{row['generation']},{float(row[key])}\n"
+                                            for row in history))
+
+
 def run_nes(scenario: str | Scenario, out_dir: str | Path, config: NESConfig, *,
             base_plan: SignalPlan | None = None, evaluator: str = "process",
             workers: int | None = None, ray_address: str | None = None,
@@ -45,12 +64,13 @@ def run_nes(scenario: str | Scenario, out_dir: str | Path, config: NESConfig, *,
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     base = base_plan or scenario.current_plan()
-    loggers = _logger(out)
+    if base_plan is not None:  # a plan of another network is refused before any query
+        base_plan.check_compatible(scenario.current_plan(), "base plan")
+    loggers: list = []  # created once the trainer has resumed (see _sync_csv_log)
 
     def log(row: dict) -> None:
         for lg in loggers:
-            for key in ("queries", f"mean_{config.fitness}", f"best_{config.fitness}",
-                        "theta_cycle_s", "grad_norm"):
+            for key in _scalars(config.fitness):
                 lg.log_scalar(key, row[key], step=row["generation"])
         if on_generation:
             on_generation(row)
@@ -68,6 +88,8 @@ def run_nes(scenario: str | Scenario, out_dir: str | Path, config: NESConfig, *,
     try:
         trainer = NESTrainer(base, ev, config, out_dir=out, on_generation=log,
                              record=record)
+        _sync_csv_log(out / "log" / "nes" / "scalars", trainer.state.history, config.fitness)
+        loggers.extend(_logger(out))
         plan = trainer.run()
     finally:
         ev.close()

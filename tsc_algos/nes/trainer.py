@@ -30,7 +30,7 @@ from tensordict import TensorDict
 from tsc_algos.nes.evaluators import Evaluator
 from tsc_algos.nes.loss import NESLoss, PlanParameters, centered_ranks
 from tsc_algos.nes.perturbation import PerturbationSampler, PlanGeometry, integer_members
-from tsc_env.plan import SignalPlan, atomic_write_text
+from tsc_env.plan import SignalPlan, atomic_write_text, short_repr
 
 FITNESS_METRICS = ("waiting_time_s", "delay_s", "objective", "travel_time_s")
 
@@ -115,9 +115,20 @@ class NESTrainer:
             data = json.loads(path.read_text())
             saved = dict(data["config"])
             st = data["state"]
-        except (json.JSONDecodeError, KeyError, TypeError) as err:
-            raise ValueError(f"checkpoint {path} is unreadable ({err}); move it away to start "
+            theta = np.asarray(st["theta"], dtype=float)
+            int(st["generation"]), int(st["queries"]), list(st["history"])
+        except (json.JSONDecodeError, UnicodeDecodeError, KeyError, TypeError,
+                ValueError) as err:
+            raise ValueError(f"checkpoint {path} is unreadable ({err!r}); move it away to start "
                              "afresh") from None
+        size = sum(self.geometry.n_greens)
+        if theta.shape != (size,) or not np.all(np.isfinite(theta)):
+            raise ValueError(f"checkpoint {path}: field 'theta' must hold {size} finite greens "
+                             f"for this base plan, got {short_repr(st['theta'])}")
+        if data.get("base_plan") is not None and data["base_plan"] != _jsonable(
+                self.base_plan.to_dict()["intersections"]):
+            raise ValueError(f"{path} was written for another base plan; use a new --out or the "
+                             "same --plan")
         ours = _jsonable(asdict(self.config))
         saved.pop("budget", None)
         ours.pop("budget")  # a larger budget extends a run
@@ -137,7 +148,8 @@ class NESTrainer:
         st = asdict(self.state)
         st["optimizer_state"] = _optimizer_to_json(self.optimizer.state_dict())
         atomic_write_text(self.checkpoint_path, json.dumps(
-            {"config": _jsonable(asdict(self.config)), "state": st}))
+            {"config": _jsonable(asdict(self.config)), "state": st,
+             "base_plan": self.base_plan.to_dict()["intersections"]}))
 
     # -- the loop ----------------------------------------------------------------------------
     @property

@@ -3,16 +3,48 @@
 ``FileScenario.from_sumocfg(path)`` reads the net, route and additional files and the time window
 (``begin``/``end``) from a SUMO configuration; every argument can be overridden. The files are used
 as they are (nothing is copied or rebuilt).
+
+Hostile or broken inputs are refused with a ``ValueError`` (``FileNotFoundError`` for a missing
+file) that names the file and the field: a configuration that is not XML or not a SUMO
+configuration, a ``<begin>``/``<end>`` that is not a whole, finite, non-negative number of
+seconds, more than one ``<net-file>``, a net file that is not a readable SUMO net or has no
+signalized intersection. What only SUMO can judge (a route over edges that do not connect) is a
+:class:`~tsc_env.simulation.SumoError` when the episode reaches it.
 """
 
 from __future__ import annotations
 
+import math
 import os
 import xml.etree.ElementTree as ET
+import xml.sax
 from dataclasses import dataclass
 from pathlib import Path
 
+from tsc_env.plan import PlanError, SignalPlan
 from tsc_env.scenarios.base import Scenario, ScenarioFiles
+
+
+def _root_tag(path: str) -> str:
+    """The root element's tag of an XML file, reading only its beginning."""
+    try:
+        for _, elem in ET.iterparse(path, events=("start",)):
+            return elem.tag
+    except ET.ParseError as err:
+        raise ValueError(f"{path} is not readable XML: {err}") from None
+    raise ValueError(f"{path} is empty")
+
+
+def _seconds(text: str, tag: str, where: Path) -> int:
+    """A ``<begin>``/``<end>`` value as whole seconds, or a ValueError naming the field."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise ValueError(f"{where}: <{tag}> value {text!r} is not a number of seconds") from None
+    if not math.isfinite(value) or not value.is_integer() or value < 0:
+        raise ValueError(f"{where}: <{tag}> value {text!r} must be a whole, finite, "
+                         "non-negative number of seconds (the env steps SUMO by 1 s)")
+    return int(value)
 
 
 @dataclass(frozen=True)
@@ -26,11 +58,33 @@ class FileScenario(Scenario):
     def __post_init__(self) -> None:
         super().__post_init__()
         for f in (self.net_file, *self.route_files, *self.additional_files):
-            if not f or not os.path.exists(f):
-                raise FileNotFoundError(f"scenario {self.name!r}: SUMO file not found: {f!r}")
+            if not f or not os.path.isfile(f):
+                raise FileNotFoundError(f"scenario {self.name!r}: SUMO file not found (or not a "
+                                        f"file): {f!r}")
+        try:
+            tag = _root_tag(self.net_file)
+        except ValueError as err:
+            raise ValueError(f"scenario {self.name!r}: net file: {err}") from None
+        if tag != "net":
+            raise ValueError(f"scenario {self.name!r}: net file {self.net_file} is not a SUMO "
+                             f"net (its root element is <{tag}>, expected <net>)")
 
     def files(self) -> ScenarioFiles:
         return ScenarioFiles(self.net_file, self.route_files, self.additional_files)
+
+    def current_plan(self) -> SignalPlan:
+        """The net's static programs; a net that cannot be read or has no signal is refused."""
+        try:
+            return super().current_plan()
+        except (xml.sax.SAXException, ET.ParseError) as err:
+            raise ValueError(f"scenario {self.name!r}: net file {self.net_file} is not a "
+                             f"readable SUMO net: {err}") from None
+        except PlanError as err:
+            if "at least one intersection" in str(err):
+                raise PlanError(f"scenario {self.name!r}: net file {self.net_file} has no "
+                                "signalized intersection (no traffic light with a program)"
+                                ) from None
+            raise PlanError(f"scenario {self.name!r}: {err}") from None
 
     @classmethod
     def from_sumocfg(cls, path: str | os.PathLike, *, name: str | None = None,
@@ -41,10 +95,15 @@ class FileScenario(Scenario):
         path = Path(path)
         if not path.exists():
             raise FileNotFoundError(f"sumocfg not found: {path}")
+        if not path.is_file():
+            raise ValueError(f"{path} is not a file (expected a .sumocfg)")
         try:
             root = ET.parse(path).getroot()
         except ET.ParseError as err:
             raise ValueError(f"{path} is not a readable SUMO configuration: {err}") from None
+        if root.tag not in ("configuration", "sumoConfiguration"):
+            raise ValueError(f"{path} is not a SUMO configuration (root element <{root.tag}>, "
+                             "expected <configuration>)")
 
         def value(tag: str) -> str | None:
             el = root.find(f".//{tag}")
@@ -58,8 +117,11 @@ class FileScenario(Scenario):
         net = files("net-file")
         if not net:
             raise ValueError(f"{path}: no <net-file> in <input>")
-        begin = begin_s if begin_s is not None else int(float(value("begin") or 0))
-        end = end_s if end_s is not None else (int(float(value("end"))) if value("end") else None)
+        if len(net) > 1:
+            raise ValueError(f"{path}: <net-file> names {len(net)} files; SUMO runs one net")
+        begin = begin_s if begin_s is not None else _seconds(value("begin") or "0", "begin", path)
+        end = end_s if end_s is not None else (
+            _seconds(value("end"), "end", path) if value("end") else None)
         if end is None:
             raise ValueError(f"{path}: no <end> time; pass end_s")
         name = name or path.stem
