@@ -183,19 +183,15 @@ def test_random_actions_run_within_bounds_or_leave_the_simulation_untouched(live
 
 
 def test_python_int_beyond_float_range_is_a_value_error(live):
-    """An int too large for a float escapes ``_validate`` as OverflowError today (it catches
-    only TypeError/ValueError). Documented, not fixed here: tsc_env/env.py is not in this
-    change; see the issue 7 report."""
+    """An int too large for a float is refused as a ValueError naming the agent."""
     env = live
     if not env.agents:
         env.reset(seed=0)
     before = snapshot(env)
     bad = base_actions(env) | {"J2": [10**400, 1, 1]}
-    with pytest.raises((ValueError, OverflowError)) as err:
+    with pytest.raises(ValueError, match="agent 'J2'"):
         env.step(bad)
     assert snapshot(env) == before
-    if err.type is OverflowError:
-        pytest.xfail("OverflowError instead of ValueError (env.py _validate)")
 
 
 # -- plans ----------------------------------------------------------------------------------------

@@ -173,10 +173,6 @@ def test_env_refuses_a_plan_for_other_intersections(short_arterial5, user_model)
         CycleSignalEnv(short_arterial5, plan=grid)
 
 
-@pytest.mark.xfail(strict=True, reason="CycleSignalEnv.__init__ compares only the plan's ids "
-                   "with the scenario's; a plan with the same ids but other signal states runs "
-                   "silently (fix: call plan.check_compatible(scenario.current_plan()) in "
-                   "tsc_env/env.py, see the issue 7 report)")
 def test_env_refuses_a_plan_with_other_signal_programs(short_arterial5, plan):
     swapped = SignalPlan.from_json(mutated(plan, _swap_states))
     with pytest.raises(PlanError, match="'J1'"):

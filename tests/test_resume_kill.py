@@ -265,10 +265,6 @@ def test_training_killed_between_checkpoints_resumes_to_the_same_curve(tiny, tra
     _assert_same_training(tmp_path / "m", ref, curve)
 
 
-@pytest.mark.xfail(strict=True, reason="OfflineTrainer.train writes curve.json only inside the "
-                   "loop, after the checkpoint: killed in between at the last evaluation, a "
-                   "rerun trains nothing and never rewrites curve.json, which keeps missing the "
-                   "last row (fix in tsc_algos/maddpg/trainer.py, see the issue 7 report)")
 def test_training_killed_after_its_last_checkpoint_keeps_the_whole_curve(tiny, train_data,
                                                                          tmp_path):
     dataset, ref = train_data

@@ -75,8 +75,8 @@ samples taken during it. Scheduled windows are checked at each observation's sim
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
-import functools
 import os
 import shutil
 import tempfile
@@ -96,7 +96,7 @@ from tsc_env.observations import AgentSpec, ObservationFunction, Reading, make_o
 from tsc_env.plan import IntersectionProgram, PlanError, SignalPlan
 from tsc_env.rewards import RewardFn, cycle_reward, resolve_reward
 from tsc_env.scenarios import Scenario, get_scenario
-from tsc_env.simulation import LANE_QUEUE, Simulation, SimulationConfig
+from tsc_env.simulation import LANE_QUEUE, Simulation, SimulationConfig, SumoError
 
 FAULT_FILLS = ("zeros", "last")
 """What a missing observation's lane readings hold (the ``fault_fill`` argument)."""
@@ -160,10 +160,11 @@ class CycleSignalEnv(ParallelEnv):
             plan = self.scenario.current_plan()
         elif not isinstance(plan, SignalPlan):
             plan = SignalPlan.load(plan)
-        expected = self.scenario.current_plan().tls_ids
-        if set(plan.tls_ids) != set(expected):
+        expected = self.scenario.current_plan()
+        if set(plan.tls_ids) != set(expected.tls_ids):
             raise PlanError(f"plan intersections {sorted(plan.tls_ids)} do not match scenario "
-                            f"{self.scenario.name!r}: {sorted(expected)}")
+                            f"{self.scenario.name!r}: {sorted(expected.tls_ids)}")
+        plan.check_compatible(expected)  # same signal programs (states, transitions)
         self.cycle_s = int(cycle_s) if cycle_s is not None else default_shared_cycle(plan)
         self.base_plan = plan.project(self.cycle_s)  # raises PlanError if C is infeasible
         self.delta_s = int(delta_s)
@@ -225,10 +226,9 @@ class CycleSignalEnv(ParallelEnv):
 
         self._seed_rng = np.random.default_rng(seed)
         self._sim: Simulation | None = None
-        self._workdir = Path(tempfile.mkdtemp(prefix="tsc-env-"))
-        self._base_add = self.base_plan.write_sumo_additional(
-            self._workdir / "base_plan.add.xml", program_id="tsc-base",
-            align_to_s=self.scenario.begin_s)
+        self._workdir: Path | None = None  # made at reset, removed at close
+        self._ensure_workdir()
+        self._time = self.scenario.begin_s
         self._done = True
         self.seed_used: int | None = None
         self._faults_now: FaultStream | None = None
@@ -236,13 +236,22 @@ class CycleSignalEnv(ParallelEnv):
         self._last_valid: dict[str, Reading] = {}
 
     # -- PettingZoo API ----------------------------------------------------------------------
-    @functools.cache  # noqa: B019 - the spaces are fixed per env
+    # plain lookups: a functools.cache on a method would hold every env alive (measured by
+    # benchmarks/soak.py: one leaked env and work folder per episode)
     def observation_space(self, agent: str) -> spaces.Box:
         return self.observation_spaces[agent]
 
-    @functools.cache  # noqa: B019
     def action_space(self, agent: str) -> spaces.Box:
         return self.action_spaces[agent]
+
+    def _ensure_workdir(self) -> None:
+        """The env's folder for SUMO's outputs and the base plan's additional file."""
+        if self._workdir is not None and self._workdir.is_dir():
+            return
+        self._workdir = Path(tempfile.mkdtemp(prefix="tsc-env-"))
+        self._base_add = self.base_plan.write_sumo_additional(
+            self._workdir / "base_plan.add.xml", program_id="tsc-base",
+            align_to_s=self.scenario.begin_s)
 
     def sumo_config(self, seed: int) -> SimulationConfig:
         """The SUMO run an episode with this seed uses; plain ``sumo`` with it is the reference."""
@@ -268,6 +277,7 @@ class CycleSignalEnv(ParallelEnv):
                             if self.faults is not None else None)
         self._cycle_index = 0
         self._last_valid = {}
+        self._ensure_workdir()
         self._sim = Simulation(self.sumo_config(self.seed_used)).start()
         sim = self._sim
         sim.subscribe_edges(self._edges, (LANE_QUEUE,))
@@ -290,7 +300,19 @@ class CycleSignalEnv(ParallelEnv):
         return obs, infos
 
     def step(self, actions: Mapping[str, Any]):
-        """Run one cycle with every agent's greens; see the module docstring."""
+        """Run one cycle with every agent's greens; see the module docstring.
+
+        A SUMO failure during the cycle (:class:`~tsc_env.simulation.SumoError`) ends the
+        episode: the run is closed and the error raised; ``reset`` starts a clean one."""
+        try:
+            return self._step(actions)
+        except SumoError:
+            self._close_sim()
+            self._done = True
+            self.agents = []
+            raise
+
+    def _step(self, actions: Mapping[str, Any]):
         if self.seed_used is None:
             raise RuntimeError("step() called before reset(); call reset() first")
         if self._done or self._sim is None:
@@ -353,16 +375,17 @@ class CycleSignalEnv(ParallelEnv):
         return obs, rewards, terminations, truncations, infos
 
     def close(self) -> None:
+        """End the SUMO run and remove the env's work folder (a later ``reset`` makes a new one)."""
         self._close_sim()
         self._done = True
         self.agents = []
+        if self._workdir is not None:
+            shutil.rmtree(self._workdir, ignore_errors=True)
+            self._workdir = None
 
     def __del__(self):
-        try:
-            self._close_sim()
-            shutil.rmtree(self._workdir, ignore_errors=True)
-        except Exception:
-            pass
+        with contextlib.suppress(Exception):  # interpreter shutdown: modules may be gone
+            self.close()
 
     # -- properties a user may read ------------------------------------------------------------
     @property
@@ -397,10 +420,13 @@ class CycleSignalEnv(ParallelEnv):
             valid = (f"expected shape ({spec.n_greens},) green durations in seconds, within "
                      f"[{spec.min_green_s.tolist()}, {spec.max_green_s.tolist()}]")
             try:
-                x = np.asarray(actions[a], dtype=np.float64)
-            except (TypeError, ValueError):
-                raise ValueError(f"agent {a!r}: action {actions[a]!r} is not numeric; "
-                                 f"{valid}") from None
+                raw = np.asarray(actions[a])
+                if raw.dtype.kind not in "iuf":  # bools, complex, strings, objects, dates
+                    raise TypeError
+                x = raw.astype(np.float64)
+            except (TypeError, ValueError, OverflowError):
+                raise ValueError(f"agent {a!r}: action {actions[a]!r} is not numeric (a real "
+                                 f"number array); {valid}") from None
             if x.shape != (spec.n_greens,):
                 raise ValueError(f"agent {a!r}: action has shape {x.shape}; {valid}")
             if not np.all(np.isfinite(x)):

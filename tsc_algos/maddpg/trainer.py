@@ -202,7 +202,11 @@ class OfflineTrainer:
     def _resume(self) -> None:
         if not self._ckpt().exists():
             return
-        ck = torch.load(self._ckpt(), weights_only=False)
+        try:
+            ck = torch.load(self._ckpt(), weights_only=False)
+        except Exception as err:  # truncated or not a torch file
+            raise ValueError(f"{self._ckpt()} cannot be read ({type(err).__name__}: {err}); "
+                             "delete it to train from the start") from None
         if ck["config"] != asdict(self.config):
             raise ValueError(f"{self._ckpt()} was written with another configuration")
         self.loss.load_state_dict(ck["loss"])
@@ -281,6 +285,9 @@ class OfflineTrainer:
                 self.state.curve.append(row)
                 self._save()
                 atomic_write_text(self.out / "curve.json", json.dumps(self.state.curve, indent=1))
+        # also after a resume that had nothing left to train (killed between the last
+        # checkpoint and this file), so the curve is never missing its last rows
+        atomic_write_text(self.out / "curve.json", json.dumps(self.state.curve, indent=1))
         self.export(self.out / "policy.pt")
         return self.state.curve
 
