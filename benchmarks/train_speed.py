@@ -3,8 +3,9 @@
     python benchmarks/train_speed.py --dataset runs/pipeline/nes/dataset \\
         --base-plan runs/pipeline/nes/plan.json --iterations 200
 
-Writes ``benchmarks/results/train_speed.json`` atomically. Torch uses the process's default
-threads (2 on the project's machine).
+Writes ``benchmarks/results/train_speed.json`` atomically. Each configuration runs with
+``--threads`` torch intra-op threads (default: 1 and 2; the trainer's default is 1, see
+``OfflineConfig.torch_threads``).
 """
 
 from __future__ import annotations
@@ -17,8 +18,6 @@ import sys
 import tempfile
 import time
 
-import torch
-
 from tsc_algos.maddpg import OfflineConfig, OfflineTrainer
 from tsc_env.plan import SignalPlan, atomic_write_text
 
@@ -29,15 +28,20 @@ def main() -> int:
     p.add_argument("--base-plan", required=True)
     p.add_argument("--iterations", type=int, default=200)
     p.add_argument("--batch-size", type=int, default=256)
+    p.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     p.add_argument("--json", default="benchmarks/results/train_speed.json")
     args = p.parse_args()
     plan = SignalPlan.load(args.base_plan)
     rows = {}
-    for name, comps in [("full (bounded,ba,src,tv)", ("bounded", "ba", "src", "tv")),
-                        ("bounded,ba,src", ("bounded", "ba", "src")), ("plain", ())]:
+    configs = [(f"full (bounded,ba,src,tv), {t} thread(s)", ("bounded", "ba", "src", "tv"), t)
+               for t in args.threads]
+    configs += [(f"bounded,ba,src, {args.threads[0]} thread(s)", ("bounded", "ba", "src"),
+                 args.threads[0]), (f"plain, {args.threads[0]} thread(s)", (), args.threads[0])]
+    for name, comps, threads in configs:
         with tempfile.TemporaryDirectory() as tmp:
             cfg = OfflineConfig(components=comps, iterations=args.iterations + 10,
-                                eval_every=10**9, batch_size=args.batch_size)
+                                eval_every=10**9, batch_size=args.batch_size,
+                                torch_threads=threads)
             trainer = OfflineTrainer(args.dataset, plan, cfg, tmp)
             for _ in range(10):  # warm-up
                 trainer.step()
@@ -49,7 +53,7 @@ def main() -> int:
               flush=True)
     atomic_write_text(args.json, json.dumps({
         "command": " ".join(["python", *sys.argv]), "updates_per_s": rows,
-        "batch_size": args.batch_size, "torch_threads": torch.get_num_threads(),
+        "batch_size": args.batch_size, "load_average": os.getloadavg(),
         "machine": f"{platform.platform()} | {os.cpu_count()} CPUs"}, indent=2))
     return 0
 
