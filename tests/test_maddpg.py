@@ -241,3 +241,40 @@ def test_mean_deviation_term_penalizes_only_the_batch_mean_deviation():
                for p in loss.actor_network_params.values(True, True))
     with pytest.raises(ValueError, match="mean_deviation_weight"):
         OfflineMADDPGLoss(actors, critics, mean_deviation_weight=-1.0)
+
+
+def test_truncated_value_reward_uses_the_base_plans_phase_shares(arterial5):
+    from tsc_algos.maddpg.modules import TruncatedValueNet
+    from tsc_algos.maddpg.trainer import _lost_after, _phase_shares
+
+    plan = arterial5.current_plan()
+    shares = _phase_shares(plan, 5)
+    for j, p in enumerate(plan):  # each intersection's shares cover its whole cycle
+        torch.testing.assert_close(shares[j].sum(), torch.tensor(1.0))
+        assert torch.all(shares[j, p.n_greens:] == 0)
+    torch.manual_seed(0)
+    Np, Pp, Dp = len(plan), 5, 4
+    norm = Normalizer(torch.zeros(Np, Dp), torch.ones(Np, Dp))
+    base = torch.zeros(Np, Pp)
+    for j, p in enumerate(plan):
+        base[j, : p.n_greens] = torch.as_tensor(p.greens_s, dtype=torch.float32)
+    actors = BoundedActors([Dp] * Np, [p.n_greens for p in plan], norm, base, 5.0, hidden=(8,))
+    critics = CentralCritics(Np, Dp, Pp, norm, 120.0, hidden=(8,))
+    tv = TruncatedValueNet(Np, Dp, Pp, norm, 120.0, hidden=(8,))
+    loss = OfflineMADDPGLoss(actors, critics, reward_scale=2.0, truncated_values=tv,
+                             lost_time_after_green=_lost_after(plan, Pp), phase_weights=shares)
+    B = 3
+    act = base.expand(B, Np, Pp).clone()
+    act[:, 0, 0] += 4.0  # a longer first green: the weights must not follow it
+    td = TensorDict({"agents": TensorDict({"observation": torch.randn(B, Np, Dp),
+                                           "action": act}, batch_size=[B, Np]),
+                     "cycle_s": torch.full((B, 1), float(plan.shared_cycle_s or 150))},
+                    batch_size=[B])
+    got = loss.cycle_reward(td)
+    agent = torch.arange(Np).reshape(1, Np, 1).expand(B, Np, Pp)
+    phase = torch.arange(Pp).reshape(1, 1, Pp).expand(B, Np, Pp)
+    o = td["agents", "observation"][:, None, None].expand(B, Np, Pp, Np, Dp)
+    a = act[:, None, None].expand(B, Np, Pp, Np, Pp)
+    with torch.no_grad():
+        want = (shares * tv(o, a, agent, phase)).sum(-1) * 2.0
+    torch.testing.assert_close(got, want)

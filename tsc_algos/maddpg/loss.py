@@ -8,9 +8,12 @@ Critic of agent i (centralized), with target networks (TorchRL ``SoftUpdate``)::
 ``r_i`` is read from a configurable key: the local or global reward, or SRC's surrogate
 (``("next", "agents", "reward_src")``). With truncated values, ``r_i`` is replaced by
 ``sum_p w_p * Qbar(s, a, i, p)`` with ``w_p`` = the share of the cycle that phase p (green p and its
-transition) takes, ``(a_p + L_p) / C``: the paper's ``sum_i (b_i / ell) Qbar_i`` with ``b`` in
-sampling steps, evaluated at the cycle's start state (a simplification of the paper's phase-start
-states ``s'_i``; see docs/offline.md).
+transition) takes in the *base plan*, ``(b_p + L_p) / C`` (``phase_weights``): the paper's
+``sum_i (b_i / ell) Qbar_i``, whose weights do not depend on the action (the paper's
+``b_i >> delta t_i`` step). Weighting by the sampled action's shares (``phase_weights=None``)
+hands the critic a spurious action gradient: lengthen whichever phase had the lower waiting rate.
+Q-bar is evaluated at the cycle's start state (a simplification of the paper's phase-start states
+``s'_i``; see docs/offline.md).
 
 Actor of agent i (decentralized), deviating agent i's action only, the others' kept from the
 dataset::
@@ -56,6 +59,7 @@ class OfflineMADDPGLoss(LossModule):
     def __init__(self, actors: _Actors, critics: CentralCritics, *, gamma: float = 0.9,
                  reward_scale: float = 1.0, truncated_values: TruncatedValueNet | None = None,
                  lost_time_after_green: torch.Tensor | None = None,
+                 phase_weights: torch.Tensor | None = None,
                  mean_deviation_weight: float = 0.0):
         super().__init__()
         if mean_deviation_weight and not hasattr(actors, "base"):
@@ -74,6 +78,10 @@ class OfflineMADDPGLoss(LossModule):
                 raise ValueError("truncated values need lost_time_after_green [N, P] (seconds)")
             self.register_buffer("lost_after", torch.as_tensor(lost_time_after_green,
                                                                dtype=torch.float32))
+            # the paper's b_i / ell: the base plan's phase shares, fixed ([N, P]); None = the
+            # sampled action's shares (a_p + L_p) / C
+            self.register_buffer("phase_weights", None if phase_weights is None else
+                                 torch.as_tensor(phase_weights, dtype=torch.float32))
 
     def _forward_value_estimator_keys(self, **kwargs) -> None:
         pass
@@ -96,7 +104,10 @@ class OfflineMADDPGLoss(LossModule):
         obs, act = td.get(self.tensor_keys.observation), td.get(self.tensor_keys.action)
         B, N, P = act.shape
         cycle = td.get(self.tensor_keys.cycle).reshape(B, 1, 1)
-        w = (act + self.lost_after) * (act > 0) / cycle                       # [B, N, P]
+        if self.phase_weights is not None:
+            w = self.phase_weights.expand(B, N, P)                            # [B, N, P]
+        else:
+            w = (act + self.lost_after) * (act > 0) / cycle
         agent = torch.arange(N).reshape(1, N, 1).expand(B, N, P)
         phase = torch.arange(P).reshape(1, 1, P).expand(B, N, P)
         o = obs[:, None, None].expand(B, N, P, *obs.shape[1:])

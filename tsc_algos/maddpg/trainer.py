@@ -102,6 +102,17 @@ def _lost_after(plan: SignalPlan, P: int) -> torch.Tensor:
     return out
 
 
+def _phase_shares(plan: SignalPlan, P: int) -> torch.Tensor:
+    """[N, P]: each green's share of its intersection's cycle, its following transition
+    included, in ``plan`` (the base plan): the paper's b_i / ell."""
+    out = torch.zeros(len(plan), P)
+    lost = _lost_after(plan, P)
+    for j, p in enumerate(plan):
+        g = torch.as_tensor(p.greens_s, dtype=torch.float32)
+        out[j, : p.n_greens] = (g + lost[j, : p.n_greens]) / float(p.cycle_s)
+    return out
+
+
 def _padded(plan: SignalPlan, values: Callable, P: int) -> torch.Tensor:
     out = torch.zeros(len(plan), P)
     for j, p in enumerate(plan):
@@ -172,6 +183,7 @@ class OfflineTrainer:
                                       reward_scale=self.reward_scale,
                                       truncated_values=self.tv_net,
                                       lost_time_after_green=_lost_after(base_plan, P),
+                                      phase_weights=_phase_shares(base_plan, P),
                                       mean_deviation_weight=(config.mean_deviation_weight
                                                              if config.has("bounded") else 0.0))
         self.loss.set_keys(reward=reward_key)
