@@ -83,7 +83,9 @@ def _train_and_evaluate(dataset: str, base_plan: str, run_dir: str, overrides: d
     cfg = OfflineConfig(**overrides, iterations=iterations, eval_every=eval_every, seed=seed,
                         scenario=scenario)
     out = Path(run_dir)
-    if not (out / "policy.pt").exists():
+    curve_path = out / "curve.json"
+    trained = json.loads(curve_path.read_text())[-1]["iteration"] if curve_path.exists() else 0
+    if not (out / "policy.pt").exists() or trained < iterations:  # new, or extended
         OfflineTrainer(dataset, SignalPlan.load(base_plan), cfg, out).train()
     from tsc_env.bench import run_episode
 

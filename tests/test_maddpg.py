@@ -278,3 +278,15 @@ def test_truncated_value_reward_uses_the_base_plans_phase_shares(arterial5):
     with torch.no_grad():
         want = (shares * tv(o, a, agent, phase)).sum(-1) * 2.0
     torch.testing.assert_close(got, want)
+
+
+def test_a_finished_run_can_be_extended_but_not_changed(small_dataset, tmp_path):
+    root, sc = small_dataset
+    plan = sc.current_plan()
+    cfg = OfflineConfig(iterations=2, eval_every=2, batch_size=8)
+    OfflineTrainer(root, plan, cfg, tmp_path / "m").train()
+    longer = dataclasses.replace(cfg, iterations=4)
+    curve = OfflineTrainer(root, plan, longer, tmp_path / "m").train()
+    assert [r["iteration"] for r in curve] == [2, 4]
+    with pytest.raises(ValueError, match=r"lr_actor"):
+        OfflineTrainer(root, plan, dataclasses.replace(longer, lr_actor=1.0), tmp_path / "m")

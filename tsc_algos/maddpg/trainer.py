@@ -219,8 +219,15 @@ class OfflineTrainer:
         except Exception as err:  # truncated or not a torch file
             raise ValueError(f"{self._ckpt()} cannot be read ({type(err).__name__}: {err}); "
                              "delete it to train from the start") from None
-        if ck["config"] != asdict(self.config):
-            raise ValueError(f"{self._ckpt()} was written with another configuration")
+        # a run may be extended (more iterations, another evaluation interval); everything
+        # else must be the configuration it was trained with
+        free = ("iterations", "eval_every")
+        theirs = {k: v for k, v in ck["config"].items() if k not in free}
+        ours = {k: v for k, v in asdict(self.config).items() if k not in free}
+        if theirs != ours:
+            diff = sorted(k for k in set(theirs) | set(ours) if theirs.get(k) != ours.get(k))
+            raise ValueError(f"{self._ckpt()} was written with another configuration "
+                             f"(differs in {diff}); use another --out or the same settings")
         self.loss.load_state_dict(ck["loss"])
         self.opt_actor.load_state_dict(ck["opt_actor"])
         self.opt_critic.load_state_dict(ck["opt_critic"])
