@@ -187,6 +187,7 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
     run_pipeline(args.scenario, args.out, budget=args.budget, iterations=args.iterations,
                  eval_every=args.eval_every, seed=args.seed, workers=args.workers,
                  mean_deviation_weight=args.mean_deviation_weight,
+                 components=tuple(c for c in args.components.split(",") if c),
                  progress=lambda msg: console.print(msg))
     Console().print((Path(args.out) / "report.md").read_text())
     return 0
@@ -249,8 +250,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("pipeline", help="NES -> dataset -> offline MADDPG -> evaluation report")
     p.add_argument("--scenario", default="arterial5")
     p.add_argument("--budget", type=int, default=600)
-    p.add_argument("--iterations", type=int, default=1000)
-    p.add_argument("--eval-every", type=int, default=500)
+    p.add_argument("--iterations", type=int, default=3000)
+    p.add_argument("--eval-every", type=int, default=1000)
+    p.add_argument("--components", default="bounded,ba,src",
+                   help="offline components (bounded,ba,src,tv); the default is the ablation's "
+                        "best on arterial5, docs/offline.md")
     p.add_argument("--mean-deviation-weight", type=float, default=0.0,
                    help="weight of loss_mean_deviation (0: the paper's loss; docs/offline.md)")
     p.add_argument("--seed", type=int, default=0)

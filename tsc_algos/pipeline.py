@@ -24,8 +24,8 @@ from tsc_env.scenarios import get_scenario
 
 
 def run_pipeline(scenario: str, out_dir: str | Path, *, budget: int = 600,
-                 iterations: int = 1000, eval_every: int = 500,
-                 components: Sequence[str] = ("bounded", "ba", "src", "tv"),
+                 iterations: int = 3000, eval_every: int = 1000,
+                 components: Sequence[str] = ("bounded", "ba", "src"),
                  seed: int = 0, eval_seeds: Sequence[int] = (10_000, 10_001, 10_002),
                  baselines: Sequence[str] = ("webster", "max-pressure", "actuated"),
                  workers: int | None = None, mean_deviation_weight: float = 0.0,
