@@ -245,7 +245,7 @@ class Simulation:
         """Simulate one second (or up to ``until_s``); SUMO errors become :class:`SumoError`."""
         conn = self.conn
         try:
-            conn.simulationStep(0 if until_s is None else until_s)
+            conn.simulationStep(0.0 if until_s is None else float(until_s))  # seconds
         except Exception as exc:
             self._fail(exc, "during a simulation step")
         self._now = int(until_s) if until_s else (self._now or 0) + 1
