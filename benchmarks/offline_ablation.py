@@ -89,7 +89,6 @@ def _train_and_evaluate(dataset: str, base_plan: str, run_dir: str, overrides: d
         OfflineTrainer(dataset, SignalPlan.load(base_plan), cfg, out).train()
     from tsc_env.bench import run_episode
 
-    plan_json = SignalPlan.load(base_plan).to_json()  # the env runs around the policy's plan
     path = out / "evals.json"
     evals = json.loads(path.read_text()) if path.exists() else {}
     for it in range(eval_every, iterations + 1, eval_every):
@@ -97,8 +96,7 @@ def _train_and_evaluate(dataset: str, base_plan: str, run_dir: str, overrides: d
         for s in eval_seeds:
             key = f"{it}|{s}"
             if key not in evals:
-                evals[key] = run_episode(scenario, f"policy:{pol}", s, plan_json)[
-                    "waiting_time_s"]
+                evals[key] = run_episode(scenario, f"policy:{pol}", s)["waiting_time_s"]
                 atomic_write_text(path, json.dumps(evals, indent=1))
     curve = {it: float(np.mean([evals[f"{it}|{s}"] for s in eval_seeds]))
              for it in range(eval_every, iterations + 1, eval_every)}
@@ -107,12 +105,8 @@ def _train_and_evaluate(dataset: str, base_plan: str, run_dir: str, overrides: d
 
 def _reference(scenario: str, controller: str, seed: int) -> float:
     from tsc_env.bench import run_episode
-    from tsc_env.controllers.policies import get_controller
-    from tsc_env.scenarios import get_scenario
 
-    plan = get_controller(controller).plan
-    plan_json = plan(get_scenario(scenario)).to_json() if plan is not None else None
-    return run_episode(scenario, controller, seed, plan_json)["waiting_time_s"]
+    return run_episode(scenario, controller, seed)["waiting_time_s"]
 
 
 def plot(summary: dict, path: Path) -> None:

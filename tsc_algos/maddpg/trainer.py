@@ -314,14 +314,9 @@ class OfflineTrainer:
 def _evaluate_policy(scenario: str, policy_path: str, seed: int) -> float:
     """Mean waiting of one episode of the exported policy (the bench's episode runner)."""
     from tsc_env.bench import run_episode
-    from tsc_env.controllers.policies import get_controller
-    from tsc_env.scenarios import get_scenario
 
-    controller = f"policy:{policy_path}"
-    # the env runs around the policy's base plan (its shared cycle and warm-up plan), as in
-    # ``tsc bench``; without it the env would use the scenario's current plan and its cycle
-    plan = get_controller(controller).plan(get_scenario(scenario))
-    return run_episode(scenario, controller, seed, plan.to_json())["waiting_time_s"]
+    # run_episode runs the env around the policy's base plan (its shared cycle and warm-up plan)
+    return run_episode(scenario, f"policy:{policy_path}", seed)["waiting_time_s"]
 
 
 def process_evaluator(scenario: str, workers: int = 2) -> Callable[[str, Sequence[int]], float]:
