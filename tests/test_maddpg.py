@@ -26,13 +26,13 @@ N, P, D = 3, 2, 4
 OBS_DIMS, N_GREENS = [4, 3, 4], [2, 2, 1]
 
 
-def make_loss(delta=5.0, gamma=0.9, scale=10.0):
+def make_loss(delta=5.0, gamma=0.9, scale=10.0, **loss_kwargs):
     torch.manual_seed(0)
     norm = Normalizer(torch.zeros(N, D), torch.ones(N, D))
     base = torch.tensor([[30.0, 20.0], [25.0, 25.0], [40.0, 0.0]])
     actors = BoundedActors(OBS_DIMS, N_GREENS, norm, base, delta, hidden=(8,))
     critics = CentralCritics(N, D, P, norm, 120.0, hidden=(16,))
-    return OfflineMADDPGLoss(actors, critics, gamma=gamma, reward_scale=scale)
+    return OfflineMADDPGLoss(actors, critics, gamma=gamma, reward_scale=scale, **loss_kwargs)
 
 
 def batch(B=6):
@@ -103,8 +103,7 @@ def test_actor_gradient_of_agent_i_flows_only_through_its_own_action():
 def test_bounded_actor_never_leaves_its_band():
     loss = make_loss(delta=5.0)
     obs = 1e4 * torch.randn(512, N, D)
-    with loss.actor_network_params.to_module(loss.actor_network):
-        a = loss.actor_network(obs)
+    a = loss.actions(obs)
     base = loss.actor_network.base
     for j, n in enumerate(N_GREENS):
         dev = a[:, j, :n] - base[j, :n]
@@ -180,8 +179,7 @@ def test_exported_policy_acts_and_falls_back_to_the_base_plan(small_dataset, tmp
 def test_bounded_actor_keeps_each_intersections_cycle():
     loss = make_loss(delta=5.0)
     obs = 10 * torch.randn(64, N, D)
-    with loss.actor_network_params.to_module(loss.actor_network):
-        a = loss.actor_network(obs)
+    a = loss.actions(obs)
     base = loss.actor_network.base
     for j, n in enumerate(N_GREENS):
         if n > 1:
@@ -216,16 +214,11 @@ def test_policies_saved_without_a_mask_still_load():
 
 
 def test_mean_deviation_term_penalizes_only_the_batch_mean_deviation():
-    torch.manual_seed(0)
-    norm = Normalizer(torch.zeros(N, D), torch.ones(N, D))
-    base = torch.tensor([[30.0, 20.0], [25.0, 25.0], [40.0, 0.0]])
-    actors = BoundedActors(OBS_DIMS, N_GREENS, norm, base, 5.0, hidden=(8,))
-    critics = CentralCritics(N, D, P, norm, 120.0, hidden=(16,))
-    loss = OfflineMADDPGLoss(actors, critics, mean_deviation_weight=3.0)
+    loss = make_loss(delta=5.0, mean_deviation_weight=3.0)
+    base = loss.actor_network.base
     td = batch()
     out = loss(td)
-    with loss.actor_network_params.to_module(loss.actor_network):
-        acts = loss.actor_network(td["agents", "observation"])
+    acts = loss.actions(td["agents", "observation"])
     want = sum((((acts[:, j, :n] - base[j, :n]) / 5.0).mean(0) ** 2).sum()
                for j, n in enumerate(N_GREENS))
     torch.testing.assert_close(out["loss_mean_deviation"], 3.0 * want)
@@ -240,7 +233,7 @@ def test_mean_deviation_term_penalizes_only_the_batch_mean_deviation():
     assert any(p.grad is not None and p.grad.abs().sum() > 0
                for p in loss.actor_network_params.values(True, True))
     with pytest.raises(ValueError, match="mean_deviation_weight"):
-        OfflineMADDPGLoss(actors, critics, mean_deviation_weight=-1.0)
+        make_loss(mean_deviation_weight=-1.0)
 
 
 def test_truncated_value_reward_uses_the_base_plans_phase_shares(arterial5):
