@@ -1,13 +1,14 @@
 """NES against CMA-ES and random search at the same budget, on arterial5, held-out seeds.
 
-All three search the same constrained parametrization: a vector of greens mapped onto the shared
+All of them search the same constrained parametrization: a vector of greens mapped onto the shared
 cycle by :meth:`PlanGeometry.feasible_point` (the mean implied cycle, clipped to what every
 intersection can run, then the exact per-intersection projection) and rounded to whole seconds.
 Each uses common random numbers within a generation (one SUMO seed per generation, a new seed each
 generation, never a held-out seed); a query is one full episode. The result of each run is
-evaluated on the held-out seeds.
+evaluated on the held-out seeds. ``cmaes-offsets`` searches the offsets too (one per
+intersection after the first, circular; ``tsc nes --method cmaes --offsets``).
 
-    python benchmarks/plan_search.py --methods nes cmaes random --seeds 0 1 2 --budget 600
+    python benchmarks/plan_search.py --methods nes cmaes cmaes-offsets random --seeds 0 1 2
 
 Writes ``benchmarks/results/plan_search.json`` (atomically) and prints a markdown table. Runs
 are resumable: a finished (method, seed) is read back from the JSON instead of rerun.
@@ -24,7 +25,14 @@ from pathlib import Path
 import numpy as np
 from common import stamp, write_json
 
-from tsc_algos.nes import NESConfig, NESTrainer, PlanGeometry, integer_members, make_evaluator
+from tsc_algos.nes import (
+    CMAESTrainer,
+    NESConfig,
+    NESTrainer,
+    PlanGeometry,
+    integer_members,
+    make_evaluator,
+)
 from tsc_env.evaluation import evaluate_plan, summarize
 from tsc_env.plan import SignalPlan
 from tsc_env.scenarios import get_scenario
@@ -44,24 +52,19 @@ def run_nes(base, evaluator, budget, seed, args):
     return plan, curve
 
 
-def run_cmaes(base, evaluator, budget, seed, args):
-    import cma
+def run_cmaes(base, evaluator, budget, seed, args, offsets=False):
+    """The library's CMA-ES (``CMAESTrainer``, ``tsc nes --method cmaes``): pycma from 2 sigma,
+    bit for bit the loop this script ran before the library had it (tests/test_cmaes.py)."""
+    cfg = NESConfig(method="cmaes", budget=budget, seed=seed, sigma=args.sigma, offsets=offsets)
+    trainer = CMAESTrainer(base, evaluator, cfg)
+    plan = trainer.run()
+    curve = [(r["queries"], r["mean_waiting_time_s"]) for r in trainer.state.history]
+    return plan, curve
 
-    geom = PlanGeometry.from_plan(base)
-    es = cma.CMAEvolutionStrategy(base.to_vector(), args.sigma * 2,
-                                  {"seed": seed + 1, "verbose": -9,
-                                   "bounds": [geom.lower.tolist(), geom.upper.tolist()]})
-    queries, gen, curve = 0, 0, []
-    while queries + es.popsize <= budget:
-        xs = es.ask()
-        plans = [to_plan(base, geom, x) for x in xs]
-        runs = evaluator.evaluate(plans, 2_000_000 * (seed + 1) + gen)
-        f = [r.metrics.waiting_time_s for r in runs]
-        es.tell(xs, f)
-        queries += len(xs)
-        gen += 1
-        curve.append((queries, float(np.mean(f))))
-    return to_plan(base, geom, es.result.xfavorite), curve
+
+def run_cmaes_offsets(base, evaluator, budget, seed, args):
+    """CMA-ES over the greens and the offsets (``--method cmaes --offsets``)."""
+    return run_cmaes(base, evaluator, budget, seed, args, offsets=True)
 
 
 def run_random(base, evaluator, budget, seed, args):
@@ -90,7 +93,8 @@ def run_random(base, evaluator, budget, seed, args):
     return best[1], curve
 
 
-METHODS = {"nes": run_nes, "cmaes": run_cmaes, "random": run_random}
+METHODS = {"nes": run_nes, "cmaes": run_cmaes, "cmaes-offsets": run_cmaes_offsets,
+           "random": run_random}
 
 
 def main() -> int:
@@ -125,6 +129,7 @@ def main() -> int:
                 held = summarize(evaluate_plan(scenario, plan, HELDOUT, workers=args.workers))
                 results["runs"][key] = {"method": method, "seed": seed, "budget": args.budget,
                                         "wall_s": time.time() - t0, "plan": plan.greens,
+                                        "offsets_s": plan.offsets_s,
                                         "cycle_s": plan.shared_cycle_s, "heldout": held,
                                         "curve": curve}
                 write_json(path, results)

@@ -137,11 +137,12 @@ def cmd_nes(args: argparse.Namespace) -> int:
     config = config_from_args(NESConfig, args)
     evaluator = "ray" if args.ray or args.ray_address else args.evaluator
     with progress_bar() as bar:
-        task = bar.add_task(f"NES {scenario.name} (queries)", total=config.budget)
+        label = "NES" if config.method == "nes" else "CMA-ES"
+        task = bar.add_task(f"{label} {scenario.name} (queries)", total=config.budget)
 
         def advance(row: dict) -> None:
             bar.update(task, completed=row["queries"],
-                       description=f"NES gen {row['generation']}: mean "
+                       description=f"{label} gen {row['generation']}: mean "
                        f"{row[f'mean_{config.fitness}']:.1f}, cycle {row['theta_cycle_s']:.0f} s")
 
         summary = run_nes(scenario, args.out, config, base_plan=_load_plan(args.plan, scenario),
@@ -150,7 +151,7 @@ def cmd_nes(args: argparse.Namespace) -> int:
                           record=not args.no_record)
     cur, nes = summary["current"]["waiting_time_s"], summary["nes"]["waiting_time_s"]
     console.print(f"held-out seeds {summary['heldout_seeds']}: waiting {cur['mean']:.1f} s "
-                  f"(base plan) -> {nes['mean']:.1f} s (NES), "
+                  f"(base plan) -> {nes['mean']:.1f} s ({label}), "
                   f"{100 * summary['waiting_reduction']:.1f}% lower; outputs in {args.out}")
     return 0
 
@@ -351,7 +352,8 @@ def build_parser(commands: Collection[str] | None = None) -> argparse.ArgumentPa
     q.add_argument("--out", required=True)
     q.set_defaults(func=cmd_data_merge)
 
-    p = sub.add_parser("nes", help="optimize the fixed-time plan with NES (resumes from --out)")
+    p = sub.add_parser("nes", help="optimize the fixed-time plan with NES or CMA-ES (--method; "
+                       "resumes from --out)")
     if "nes" in options:
         from tsc_algos.nes.trainer import NESConfig
 

@@ -17,13 +17,13 @@ from __future__ import annotations
 import dataclasses
 import json
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from tsc_algos.data import OfflineDataset, explore
 from tsc_algos.maddpg.trainer import OfflineConfig, OfflineTrainer, process_evaluator
 from tsc_algos.nes.run import run_nes
-from tsc_algos.nes.trainer import NESConfig
+from tsc_algos.nes.trainer import METHODS, NESConfig
 from tsc_env.bench import run_bench
 from tsc_env.plan import SignalPlan
 from tsc_env.scenarios import get_scenario
@@ -42,6 +42,11 @@ class PipelineConfig:
     ``components``), the field says so; the others are read from the stage's config.
     """
 
+    method: str = field(default="nes", metadata={"choices": METHODS})
+    """stage 1's plan search: 'nes' (the paper's, the default here) or 'cmaes' (tsc nes
+    --method; a better plan on arterial5, docs/nes.md)"""
+    offsets: bool = False
+    """stage 1 searches the offsets too (method cmaes only)"""
     budget: int = NESConfig.budget
     """NES simulator queries (stage 1)"""
     iterations: int = 3000
@@ -84,8 +89,9 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
     say = progress or (lambda msg: None)
     out = Path(out_dir)
     sc = get_scenario(scenario)
-    say(f"stage 1: NES, {budget} queries")
-    nes_cfg = NESConfig(budget=budget, seed=seed, eval_seeds=tuple(eval_seeds))
+    say(f"stage 1: {'NES' if cfg.method == 'nes' else 'CMA-ES'}, {budget} queries")
+    nes_cfg = NESConfig(method=cfg.method, offsets=cfg.offsets, budget=budget, seed=seed,
+                        eval_seeds=tuple(eval_seeds))
     nes = run_nes(sc, out / "nes", nes_cfg, workers=workers,
                   on_generation=lambda r: say(f"NES generation {r['generation']}: "
                                               f"{r['queries']} queries"))

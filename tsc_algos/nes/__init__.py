@@ -1,5 +1,6 @@
-"""NES for fixed-time plans (the paper's first stage)."""
+"""Plan search for fixed-time plans: the paper's NES (its first stage) and CMA-ES."""
 
+from tsc_algos.nes.cmaes import CMAESTrainer
 from tsc_algos.nes.evaluators import (
     Evaluator,
     ProcessPoolEvaluator,
@@ -9,8 +10,10 @@ from tsc_algos.nes.evaluators import (
 )
 from tsc_algos.nes.loss import NESLoss, PlanParameters, centered_ranks
 from tsc_algos.nes.perturbation import PerturbationSampler, PlanGeometry, integer_members
+from tsc_algos.nes.run import make_trainer
 from tsc_algos.nes.trainer import NESConfig, NESTrainer
 
-__all__ = ["Evaluator", "NESConfig", "NESLoss", "NESTrainer", "PerturbationSampler",
+__all__ = ["CMAESTrainer", "Evaluator", "NESConfig", "NESLoss", "NESTrainer", "PerturbationSampler",
            "PlanGeometry", "PlanParameters", "ProcessPoolEvaluator", "RayEvaluator",
-           "SequentialEvaluator", "centered_ranks", "integer_members", "make_evaluator"]
+           "SequentialEvaluator", "centered_ranks", "integer_members", "make_evaluator",
+           "make_trainer"]

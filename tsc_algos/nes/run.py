@@ -18,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from tsc_algos.nes.evaluators import make_evaluator
+from tsc_algos.nes.cmaes import CMAESTrainer
+from tsc_algos.nes.evaluators import Evaluator, make_evaluator
 from tsc_algos.nes.trainer import NESConfig, NESTrainer
 from tsc_env.evaluation import evaluate_plan, summarize
 from tsc_env.plan import SignalPlan
@@ -40,18 +41,28 @@ def _logger(out_dir: Path):
     return loggers
 
 
-def _scalars(fitness: str) -> tuple[str, ...]:
-    return ("queries", f"mean_{fitness}", f"best_{fitness}", "theta_cycle_s", "grad_norm")
+def make_trainer(base_plan: SignalPlan, evaluator: Evaluator, config: NESConfig,
+                 **kwargs) -> NESTrainer | CMAESTrainer:
+    """The trainer of ``config.method``: :class:`NESTrainer` ('nes') or :class:`CMAESTrainer`
+    ('cmaes'); ``kwargs`` are theirs (``out_dir``, ``on_generation``, ``record``)."""
+    cls = NESTrainer if config.method == "nes" else CMAESTrainer
+    return cls(base_plan, evaluator, config, **kwargs)
 
 
-def _sync_csv_log(scalars_dir: Path, history: list[dict], fitness: str) -> None:
+def _scalars(config: NESConfig) -> tuple[str, ...]:
+    f = config.fitness
+    return ("queries", f"mean_{f}", f"best_{f}", "theta_cycle_s",
+            "grad_norm" if config.method == "nes" else "step_size")
+
+
+def _sync_csv_log(scalars_dir: Path, history: list[dict], config: NESConfig) -> None:
     """Make the CSV log hold exactly the checkpointed generations, before logging resumes.
 
     A run killed between writing its checkpoint and logging that generation would otherwise
     lose the row; one killed after logging but before the checkpoint would log it twice when
     the generation is rerun. The rows are what TorchRL's ``CSVLogger`` writes (``step,value``).
     """
-    for key in _scalars(fitness):
+    for key in _scalars(config):
         path = scalars_dir / f"{key}.csv"
         if history or path.exists():
             atomic_write_text(path, "".join(f"{row['generation']},{float(row[key])}\n"
@@ -73,7 +84,7 @@ def run_nes(scenario: str | Scenario, out_dir: str | Path, config: NESConfig, *,
 
     def log(row: dict) -> None:
         for lg in loggers:
-            for key in _scalars(config.fitness):
+            for key in _scalars(config):
                 lg.log_scalar(key, row[key], step=row["generation"])
         if on_generation:
             on_generation(row)
@@ -89,9 +100,9 @@ def run_nes(scenario: str | Scenario, out_dir: str | Path, config: NESConfig, *,
                 config.eval_seeds)}}).root)
     ev = make_evaluator(evaluator, scenario, workers, ray_address, record_root=record_root)
     try:
-        trainer = NESTrainer(base, ev, config, out_dir=out, on_generation=log,
-                             record=record)
-        _sync_csv_log(out / "log" / "nes" / "scalars", trainer.state.history, config.fitness)
+        trainer = make_trainer(base, ev, config, out_dir=out, on_generation=log,
+                               record=record)
+        _sync_csv_log(out / "log" / "nes" / "scalars", trainer.state.history, config)
         loggers.extend(_logger(out))
         plan = trainer.run()
     finally:

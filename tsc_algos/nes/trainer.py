@@ -41,6 +41,9 @@ from tsc_env.util import atomic_write_text, short_repr
 
 FITNESS_METRICS = ("waiting_time_s", "delay_s", "objective", "travel_time_s")
 OPTIMIZERS = ("sgd", "adam")
+METHODS = ("nes", "cmaes")
+# what a checkpoint written before a field existed ran with
+LEGACY_CONFIG = {"method": "nes", "offsets": False, "offset_sigma_s": 15.0}
 
 
 @dataclass
@@ -51,6 +54,10 @@ class NESConfig:
     docstring the option's help; :mod:`tsc_algos.config_cli`).
     """
 
+    method: str = field(default="nes", metadata={"choices": METHODS})
+    """plan search: 'nes' (the paper's NES, every option below as the paper has it) or 'cmaes'
+    (pycma's CMA-ES from 2 sigma, the same shared cycle, bounds, rounding and recording;
+    tsc_algos.nes.cmaes; docs/nes.md compares them)"""
     budget: int = 600
     """simulator queries"""
     pairs: int = 10
@@ -68,6 +75,11 @@ class NESConfig:
     'sqrt' (sigma / sqrt(n_k))"""
     fitness: str = "waiting_time_s"
     """metric minimized: waiting_time_s, delay_s, objective or travel_time_s"""
+    offsets: bool = False
+    """search the offsets too (cmaes only): one per intersection after the first, seconds,
+    circular (run modulo the cycle), starting from the base plan's"""
+    offset_sigma_s: float = 15.0
+    """with offsets: their initial CMA-ES step size, seconds"""
     seed: int = 0
     """seed of the perturbations and of the generations' SUMO seeds"""
     eval_seeds: tuple[int, ...] = HELDOUT_SEEDS
@@ -78,14 +90,23 @@ class NESConfig:
             raise ValueError(f"fitness={self.fitness!r}; valid: {list(FITNESS_METRICS)}")
         if self.optimizer not in OPTIMIZERS:
             raise ValueError(f"optimizer={self.optimizer!r}; valid: 'sgd', 'adam'")
-        if self.pairs < 1 or self.budget < 2 * self.pairs:
+        if self.method not in METHODS:
+            raise ValueError(f"method={self.method!r}; valid: {list(METHODS)}")
+        if self.offsets and self.method != "cmaes":
+            raise ValueError("offsets=True: offsets are searched by method='cmaes' only (the "
+                             "paper's NES searches the greens)")
+        if not self.offset_sigma_s > 0:
+            raise ValueError(f"offset_sigma_s={self.offset_sigma_s!r}; expected > 0 seconds")
+        if self.method == "nes" and (self.pairs < 1 or self.budget < 2 * self.pairs):
             raise ValueError(f"budget={self.budget} must allow at least one generation of "
                              f"{self.pairs} pairs ({2 * self.pairs} queries)")
         self.eval_seeds = tuple(self.eval_seeds)
 
     def generation_seed(self, generation: int) -> int:
-        """The SUMO seed shared by every member of a generation (never an eval seed)."""
-        return 1_000_000 * (self.seed + 1) + generation
+        """The SUMO seed shared by every member of a generation (never an eval seed):
+        ``1e6 (seed + 1) + generation`` for NES, ``2e6 (seed + 1) + generation`` for CMA-ES (as
+        ``benchmarks/plan_search.py`` has always drawn them)."""
+        return (1_000_000 if self.method == "nes" else 2_000_000) * (self.seed + 1) + generation
 
 
 @dataclass
@@ -106,6 +127,9 @@ class NESTrainer:
                  out_dir: str | os.PathLike | None = None,
                  on_generation: Callable[[dict], None] | None = None,
                  record: bool = False):
+        if config.method != "nes":
+            raise ValueError(f"NESTrainer runs method='nes', got {config.method!r} (see "
+                             "tsc_algos.nes.make_trainer)")
         self.base_plan = base_plan
         self.evaluator = evaluator
         self.config = config
@@ -134,31 +158,9 @@ class NESTrainer:
         path = self.checkpoint_path
         if not path.exists():
             return
-        try:
-            data = json.loads(path.read_text())
-            saved = dict(data["config"])
-            st = data["state"]
-            theta = np.asarray(st["theta"], dtype=float)
-            int(st["generation"]), int(st["queries"]), list(st["history"])
-        except (json.JSONDecodeError, UnicodeDecodeError, KeyError, TypeError,
-                ValueError) as err:
-            raise ValueError(f"checkpoint {path} is unreadable ({err!r}); move it away to start "
-                             "afresh") from None
-        size = sum(self.geometry.n_greens)
-        if theta.shape != (size,) or not np.all(np.isfinite(theta)):
-            raise ValueError(f"checkpoint {path}: field 'theta' must hold {size} finite greens "
-                             f"for this base plan, got {short_repr(st['theta'])}")
-        if data.get("base_plan") is not None and data["base_plan"] != _jsonable(
-                self.base_plan.to_dict()["intersections"]):
-            raise ValueError(f"{path} was written for another base plan; use a new --out or the "
-                             "same --plan")
-        ours = _jsonable(asdict(self.config))
-        saved.pop("budget", None)
-        ours.pop("budget")  # a larger budget extends a run
-        if saved != ours:
-            diff = sorted(k for k in ours if saved.get(k) != ours[k])
-            raise ValueError(f"{path} was written with other settings ({diff}); use a new --out "
-                             "or the same settings")
+        data = checked_resume_config(path, self.config, self.base_plan,
+                                     sum(self.geometry.n_greens))
+        st = data["state"]
         self.state = NESState(st["theta"], st["generation"], st["queries"], None, st["history"])
         with torch.no_grad():
             self.params.theta.copy_(torch.tensor(st["theta"], dtype=torch.float64))
@@ -171,7 +173,7 @@ class NESTrainer:
         st = asdict(self.state)
         st["optimizer_state"] = _optimizer_to_json(self.optimizer.state_dict())
         atomic_write_text(self.checkpoint_path, json.dumps(
-            {"config": _jsonable(asdict(self.config)), "state": st,
+            {"config": jsonable(asdict(self.config)), "state": st,
              "base_plan": self.base_plan.to_dict()["intersections"]}))
 
     # -- the loop ----------------------------------------------------------------------------
@@ -232,8 +234,44 @@ class NESTrainer:
         return self.plan()
 
 
-def _jsonable(obj):
+def jsonable(obj):
     return json.loads(json.dumps(obj))
+
+
+def checked_resume_config(path: Path, config: NESConfig, base_plan: SignalPlan,
+                          theta_size: int) -> dict:
+    """A plan search's checkpoint, read and checked against this run's settings and base plan
+    (``theta_size``: the length of its search vector).
+
+    A larger budget extends a run; any other difference is refused (with the fields that
+    differ), as is an unreadable file. Fields a checkpoint predates count as
+    :data:`LEGACY_CONFIG` (what it ran with)."""
+    try:
+        data = json.loads(path.read_text())
+        saved = dict(data["config"])
+        st = data["state"]
+        int(st["generation"]), int(st["queries"]), list(st["history"])
+        theta = np.asarray(st["theta"], dtype=float)
+    except (json.JSONDecodeError, UnicodeDecodeError, KeyError, TypeError,
+            ValueError) as err:
+        raise ValueError(f"checkpoint {path} is unreadable ({err!r}); move it away to start "
+                         "afresh") from None
+    if theta.shape != (theta_size,) or not np.all(np.isfinite(theta)):
+        raise ValueError(f"checkpoint {path}: field 'theta' must hold {theta_size} finite "
+                         f"values for this base plan, got {short_repr(st['theta'])}")
+    if data.get("base_plan") is not None and data["base_plan"] != jsonable(
+            base_plan.to_dict()["intersections"]):
+        raise ValueError(f"{path} was written for another base plan; use a new --out or the "
+                         "same --plan")
+    saved = LEGACY_CONFIG | saved
+    ours = jsonable(asdict(config))
+    saved.pop("budget", None)
+    ours.pop("budget")  # a larger budget extends a run
+    if saved != ours:
+        diff = sorted(k for k in ours if saved.get(k) != ours[k])
+        raise ValueError(f"{path} was written with other settings ({diff}); use a new --out "
+                         "or the same settings")
+    return data
 
 
 def _optimizer_to_json(sd: dict) -> dict:

@@ -1,0 +1,184 @@
+"""CMA-ES over fixed-time plans (pycma), with the same constraint, recording and checkpoints as NES.
+
+The paper's NES (:mod:`tsc_algos.nes.trainer`) is kept exactly; this is the plan search a user who
+wants the best plan picks (``tsc nes --method cmaes``, measured in ``docs/nes.md``). One
+generation:
+
+1. pycma's ``ask()``: ``popsize`` real vectors (Hansen's default ``4 + 3 ln D``), the greens
+   within their bounds (pycma's ``BoundTransform``) and, with ``offsets``, one offset per
+   intersection after the first (seconds, unbounded: an offset is circular, the plan runs it
+   modulo the cycle);
+2. each vector becomes what SUMO runs exactly as a NES member does: the greens onto the shared
+   cycle (:meth:`PlanGeometry.feasible_point`, the mean implied cycle clipped to what every
+   intersection can run, then the exact per-intersection projection), whole seconds keeping
+   every sum, the offsets rounded and reduced modulo that cycle;
+3. all members on one SUMO seed (common random numbers, a new seed each generation, never a
+   held-out one), one query each, recorded into the dataset like NES's queries;
+4. ``tell()`` with the chosen metric (lower is better, no shaping: CMA-ES ranks itself).
+
+The result is the distribution mean (``xfavorite``) made executable the same way.
+
+**Resuming without pickles.** pycma samples from NumPy's global generator. The search keeps its
+own copy of that generator's state (seeded once, as pycma seeds it) and swaps it in only around
+``ask()``, so other code using ``np.random`` neither disturbs the search nor is disturbed by it.
+The checkpoint (JSON, atomic, every generation) holds every generation's asked vectors and
+fitness; a resumed run rebuilds the strategy by replaying ``ask``/``tell`` on them, checks that
+each replayed ``ask()`` gives back the recorded vectors, and goes on bit for bit.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from tsc_algos.nes.evaluators import Evaluator
+from tsc_algos.nes.perturbation import PlanGeometry, integer_members
+from tsc_algos.nes.trainer import NESConfig, NESState, checked_resume_config, jsonable
+from tsc_env.plan import SignalPlan
+from tsc_env.util import atomic_write_text
+
+
+class CMAESTrainer:
+    """CMA-ES on a base plan with an evaluator; the interface of :class:`NESTrainer`.
+
+    ``config.sigma`` sets the initial step size, ``2 sigma`` seconds for the greens (as in
+    ``benchmarks/plan_search.py``); ``config.offset_sigma_s`` that of the offsets.
+    """
+
+    def __init__(self, base_plan: SignalPlan, evaluator: Evaluator, config: NESConfig,
+                 out_dir: str | os.PathLike | None = None,
+                 on_generation: Callable[[dict], None] | None = None,
+                 record: bool = False):
+        import cma
+
+        if config.method != "cmaes":
+            raise ValueError(f"CMAESTrainer needs method='cmaes', got {config.method!r}")
+        self.base_plan = base_plan
+        self.evaluator = evaluator
+        self.config = config
+        self.out_dir = Path(out_dir) if out_dir else None
+        self.on_generation = on_generation
+        self.record = record
+        self.geometry = PlanGeometry.from_plan(base_plan)
+        self.n_greens = sum(self.geometry.n_greens)
+        self.offset_ids = list(base_plan.tls_ids[1:]) if config.offsets else []
+        x0 = np.concatenate([base_plan.to_vector(),
+                             [float(base_plan[t].offset_s) for t in self.offset_ids]])
+        sigma0 = 2.0 * config.sigma
+        stds = np.ones(x0.size)
+        stds[self.n_greens:] = config.offset_sigma_s / sigma0
+        bounds = [self.geometry.lower.tolist() + [None] * len(self.offset_ids),
+                  self.geometry.upper.tolist() + [None] * len(self.offset_ids)]
+        outer = np.random.get_state()
+        try:  # pycma seeds NumPy's global generator: keep that state as the search's own
+            self.es = cma.CMAEvolutionStrategy(x0, sigma0, {
+                "seed": config.seed + 1, "verbose": -9, "bounds": bounds,
+                **({"CMA_stds": stds.tolist()} if self.offset_ids else {})})
+            self._rng_state = np.random.get_state()
+        finally:
+            np.random.set_state(outer)
+        if config.budget < self.popsize:
+            raise ValueError(f"budget={config.budget} must allow at least one generation of "
+                             f"CMA-ES's {self.popsize} members ({x0.size} parameters)")
+        self.state = NESState(theta=x0.tolist())
+        if self.out_dir is not None:
+            self._resume()
+
+    # -- the search's own random stream ------------------------------------------------------
+    def _ask(self) -> list[np.ndarray]:
+        outer = np.random.get_state()
+        try:
+            np.random.set_state(self._rng_state)
+            xs = [np.asarray(x, float) for x in self.es.ask()]
+            self._rng_state = np.random.get_state()
+        finally:
+            np.random.set_state(outer)
+        return xs
+
+    # -- vectors to plans --------------------------------------------------------------------
+    def plan(self, x: np.ndarray | None = None) -> SignalPlan:
+        """A search vector (default: the distribution mean) as the plan SUMO runs."""
+        x = np.asarray(self.es.result.xfavorite if x is None else x, float)
+        greens = integer_members(self.geometry,
+                                 [self.geometry.feasible_point(x[:self.n_greens])])[0]
+        plan = self.base_plan.with_vector(greens)
+        if self.offset_ids:
+            plan = plan.with_offsets({t: int(np.rint(o)) for t, o in
+                                      zip(self.offset_ids, x[self.n_greens:])})
+        return plan
+
+    # -- checkpointing -----------------------------------------------------------------------
+    @property
+    def checkpoint_path(self) -> Path | None:
+        return self.out_dir / "checkpoint.json" if self.out_dir else None
+
+    def _resume(self) -> None:
+        path = self.checkpoint_path
+        if not path.exists():
+            return
+        data = checked_resume_config(path, self.config, self.base_plan, len(self.state.theta))
+        st = data["state"]
+        for gen, row in enumerate(st["history"]):
+            xs = self._ask()
+            asked = np.asarray(row["asked"], float)
+            if asked.shape != np.shape(xs) or not np.array_equal(asked, np.asarray(xs)):
+                raise ValueError(f"checkpoint {path}: generation {gen} does not replay (its "
+                                 "recorded vectors differ from what the search asks for: "
+                                 "another pycma or NumPy version?); use a new --out")
+            self.es.tell(xs, [float(m[self.config.fitness]) for m in row["members"]])
+        self.state = NESState(st["theta"], st["generation"], st["queries"], None, st["history"])
+
+    def _checkpoint(self) -> None:
+        if self.checkpoint_path is None:
+            return
+        atomic_write_text(self.checkpoint_path, json.dumps(
+            {"config": jsonable(asdict(self.config)), "state": asdict(self.state),
+             "base_plan": self.base_plan.to_dict()["intersections"]}))
+
+    # -- the loop ----------------------------------------------------------------------------
+    @property
+    def popsize(self) -> int:
+        return int(self.es.popsize)
+
+    def generation(self) -> dict:
+        cfg, gen = self.config, self.state.generation
+        xs = self._ask()
+        plans = [self.plan(x) for x in xs]
+        sim_seed = cfg.generation_seed(gen)
+        record = [(f"g{gen:04d}-m{i:02d}", gen * 1000 + i) for i in range(len(plans))] \
+            if self.record else None
+        runs = self.evaluator.evaluate(plans, sim_seed, record)
+        if len(runs) != len(plans):
+            raise RuntimeError(f"generation {gen}: {len(runs)} results for {len(plans)} queries")
+        metric = np.array([getattr(r.metrics, cfg.fitness) for r in runs])
+        self.es.tell(xs, metric.tolist())
+        self.state.generation += 1
+        self.state.queries += len(plans)
+        mean = np.asarray(self.es.result.xfavorite, float)
+        self.state.theta = mean.tolist()
+        row = {
+            "generation": gen, "queries": self.state.queries, "sumo_seed": sim_seed,
+            f"mean_{cfg.fitness}": float(metric.mean()), f"best_{cfg.fitness}": float(metric.min()),
+            "theta_cycle_s": float(self.plan(mean).shared_cycle_s),
+            "step_size": float(self.es.sigma),
+            "asked": [x.tolist() for x in xs],
+            "members": [{"greens": p.to_vector().tolist(), "cycle_s": float(p.shared_cycle_s),
+                         "offsets_s": [p[t].offset_s for t in self.offset_ids],
+                         cfg.fitness: float(v)} for p, v in zip(plans, metric)],
+        }
+        self.state.history.append(row)
+        self._checkpoint()
+        if self.on_generation:
+            self.on_generation(row)
+        return row
+
+    def run(self) -> SignalPlan:
+        """Generations until the budget is spent (resuming where a checkpoint left off)."""
+        while self.state.queries + self.popsize <= self.config.budget:
+            self.generation()
+        return self.plan()
