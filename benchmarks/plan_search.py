@@ -93,6 +93,19 @@ def run_random(base, evaluator, budget, seed, args):
     return best[1], curve
 
 
+def write_artifacts(base: SignalPlan, run: dict, root: Path, begin_s: int) -> Path:
+    """``root/arterial5-<method>/seed<k>/plan.json`` and ``plan.add.xml`` of one finished run
+    (its greens and offsets on the base plan's phases), so anyone can rerun it in plain
+    ``sumo -a`` or ``tsc bench --controllers plan:PATH`` without searching again."""
+    plan = base.with_greens({t: list(g) for t, g in run["plan"].items()})
+    plan = plan.with_offsets(run.get("offsets_s") or {})
+    out = root / f"arterial5-{run['method']}" / f"seed{run['seed']}"
+    out.mkdir(parents=True, exist_ok=True)
+    plan.save(out / "plan.json")
+    plan.write_sumo_additional(out / "plan.add.xml", align_to_s=begin_s)
+    return out
+
+
 METHODS = {"nes": run_nes, "cmaes": run_cmaes, "cmaes-offsets": run_cmaes_offsets,
            "random": run_random}
 
@@ -107,6 +120,8 @@ def main() -> int:
     p.add_argument("--lr", type=float, default=NESConfig.lr, help="alpha of the NES update")
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--json", default="benchmarks/results/plan_search.json")
+    p.add_argument("--artifacts", default="benchmarks/results/artifacts",
+                   help="where each finished run's plan.json and plan.add.xml go")
     args = p.parse_args()
 
     scenario = get_scenario("arterial5")
@@ -133,10 +148,15 @@ def main() -> int:
                                         "cycle_s": plan.shared_cycle_s, "heldout": held,
                                         "curve": curve}
                 write_json(path, results)
+                write_artifacts(base, results["runs"][key], Path(args.artifacts),
+                                scenario.begin_s)
                 print(f"{key}: waiting {held['waiting_time_s']['mean']:.2f} s, cycle "
                       f"{plan.shared_cycle_s} s, {time.time() - t0:.0f} s", flush=True)
     finally:
         evaluator.close()
+    for run in results["runs"].values():  # also the runs read back (written before this)
+        if run["budget"] == args.budget and run["method"] in args.methods:
+            write_artifacts(base, run, Path(args.artifacts), scenario.begin_s)
 
     cur = results["current"]["waiting_time_s"]["mean"]
     print(f"\n| method | seeds | held-out waiting (s), mean ± std over seeds | vs current "
