@@ -89,8 +89,8 @@ def test_a_resumed_search_is_the_uninterrupted_one(tiny_scenario, pool, full_run
     assert resumed.run() == plan
     assert resumed.state.history == trainer.state.history
     # another setting is refused, naming it
-    with pytest.raises(ValueError, match="offsets"):
-        CMAESTrainer(base, pool, dataclasses.replace(CMA, offsets=True), out_dir=tmp_path)
+    with pytest.raises(ValueError, match="sigma"):
+        CMAESTrainer(base, pool, dataclasses.replace(CMA, sigma=2.0), out_dir=tmp_path)
     # a checkpoint that no longer replays is refused, not silently continued
     ck = json.loads((tmp_path / "checkpoint.json").read_text())
     ck["state"]["history"][0]["asked"][0][0] += 1.0
@@ -118,11 +118,30 @@ def test_offsets_are_searched_and_written_for_plain_sumo(tiny_scenario, tmp_path
     assert (tmp_path / "dataset").exists()
 
 
+def test_own_cycles_keep_each_green_in_bounds_and_let_cycles_differ(tiny_scenario, pool):
+    base = tiny_scenario.current_plan()
+    cfg = dataclasses.replace(CMA, budget=11, cycle="own", sigma=6.0)
+    trainer = CMAESTrainer(base, pool, cfg)
+    row = trainer.generation()
+    lo, hi = base.bounds_vector()
+    cycles = np.array([m["cycles_s"] for m in row["members"]])
+    assert any(len(set(c)) > 1 for c in cycles)  # intersections no longer share one cycle
+    for m, x in zip(row["members"], row["asked"]):
+        g = np.array(m["greens"])
+        assert np.all((lo <= g) & (g <= hi)) and np.array_equal(g, np.clip(np.rint(x), lo, hi))
+    # the shared default on a shared-cycle base plan ('auto')
+    assert CMAESTrainer(base, pool, CMA).shared
+
+
 def test_methods_and_their_options_are_checked():
     with pytest.raises(ValueError, match="method"):
         NESConfig(method="pso")
     with pytest.raises(ValueError, match="offsets"):
         NESConfig(offsets=True)  # the paper's NES searches greens only
+    with pytest.raises(ValueError, match="cycle='own'"):
+        NESConfig(cycle="own")
+    with pytest.raises(ValueError, match="cycle="):
+        NESConfig(method="cmaes", cycle="mixed")
     with pytest.raises(ValueError, match="offset_sigma_s"):
         NESConfig(method="cmaes", offsets=True, offset_sigma_s=0.0)
 

@@ -11,7 +11,9 @@ generation:
 2. each vector becomes what SUMO runs exactly as a NES member does: the greens onto the shared
    cycle (:meth:`PlanGeometry.feasible_point`, the mean implied cycle clipped to what every
    intersection can run, then the exact per-intersection projection), whole seconds keeping
-   every sum, the offsets rounded and reduced modulo that cycle;
+   every sum, the offsets rounded and reduced modulo that cycle. With ``cycle="own"`` (the
+   default where the base plan's cycles differ, as on real maps) each green is rounded and
+   kept within its bounds instead, and each intersection's cycle is its greens plus lost time;
 3. all members on one SUMO seed (common random numbers, a new seed each generation, never a
    held-out one), one query each, recorded into the dataset like NES's queries;
 4. ``tell()`` with the chosen metric (lower is better, no shaping: CMA-ES ranks itself).
@@ -66,6 +68,8 @@ class CMAESTrainer:
         self.record = record
         self.geometry = PlanGeometry.from_plan(base_plan)
         self.n_greens = sum(self.geometry.n_greens)
+        self.shared = (config.cycle == "shared" or
+                       (config.cycle == "auto" and base_plan.shared_cycle_s is not None))
         self.offset_ids = list(base_plan.tls_ids[1:]) if config.offsets else []
         x0 = np.concatenate([base_plan.to_vector(),
                              [float(base_plan[t].offset_s) for t in self.offset_ids]])
@@ -104,8 +108,12 @@ class CMAESTrainer:
     def plan(self, x: np.ndarray | None = None) -> SignalPlan:
         """A search vector (default: the distribution mean) as the plan SUMO runs."""
         x = np.asarray(self.es.result.xfavorite if x is None else x, float)
-        greens = integer_members(self.geometry,
-                                 [self.geometry.feasible_point(x[:self.n_greens])])[0]
+        if self.shared:
+            greens = integer_members(self.geometry,
+                                     [self.geometry.feasible_point(x[:self.n_greens])])[0]
+        else:  # each intersection its own cycle: every green within its bounds, whole seconds
+            greens = np.clip(np.rint(x[:self.n_greens]), self.geometry.lower,
+                             self.geometry.upper)
         plan = self.base_plan.with_vector(greens)
         if self.offset_ids:
             plan = plan.with_offsets({t: int(np.rint(o)) for t, o in
@@ -164,10 +172,12 @@ class CMAESTrainer:
         row = {
             "generation": gen, "queries": self.state.queries, "sumo_seed": sim_seed,
             f"mean_{cfg.fitness}": float(metric.mean()), f"best_{cfg.fitness}": float(metric.min()),
-            "theta_cycle_s": float(self.plan(mean).shared_cycle_s),
+            "theta_cycle_s": float(np.mean([p.cycle_s for p in self.plan(mean)])),
             "step_size": float(self.es.sigma),
             "asked": [x.tolist() for x in xs],
-            "members": [{"greens": p.to_vector().tolist(), "cycle_s": float(p.shared_cycle_s),
+            "members": [{"greens": p.to_vector().tolist(),
+                         "cycle_s": float(np.mean([q.cycle_s for q in p])),
+                         "cycles_s": [q.cycle_s for q in p],
                          "offsets_s": [p[t].offset_s for t in self.offset_ids],
                          cfg.fitness: float(v)} for p, v in zip(plans, metric)],
         }

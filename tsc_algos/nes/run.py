@@ -168,7 +168,8 @@ def plot_nes(history: list[dict], fitness: str, fig_dir: Path, n_first: int) -> 
 
     members = [m for r in history for m in r["members"]]
     greens = np.array([m["greens"][:n_first] for m in members])
-    ratio = greens / np.array([m["cycle_s"] for m in members])[:, None]
+    first_cycle = [m.get("cycles_s", [m["cycle_s"]])[0] for m in members]  # own: J1's own
+    ratio = greens / np.array(first_cycle)[:, None]
     wait = np.array([m[fitness] for m in members])
     k = min(4, n_first)
     fig, axes = plt.subplots(1, k, figsize=(3.2 * k, 3.2), sharey=True)

@@ -42,8 +42,9 @@ from tsc_env.util import atomic_write_text, short_repr
 FITNESS_METRICS = ("waiting_time_s", "delay_s", "objective", "travel_time_s")
 OPTIMIZERS = ("sgd", "adam")
 METHODS = ("nes", "cmaes")
+CYCLES = ("auto", "shared", "own")
 # what a checkpoint written before a field existed ran with
-LEGACY_CONFIG = {"method": "nes", "offsets": False, "offset_sigma_s": 15.0}
+LEGACY_CONFIG = {"method": "nes", "offsets": False, "offset_sigma_s": 15.0, "cycle": "auto"}
 
 
 @dataclass
@@ -80,6 +81,10 @@ class NESConfig:
     circular (run modulo the cycle), starting from the base plan's"""
     offset_sigma_s: float = 15.0
     """with offsets: their initial CMA-ES step size, seconds"""
+    cycle: str = field(default="auto", metadata={"choices": CYCLES})
+    """cycles of the searched plans: 'shared' (one cycle for all, the paper's constraint),
+    'own' (cmaes only: each intersection's cycle is its greens plus lost time, as on real maps
+    with mixed cycles) or 'auto' (NES: shared; cmaes: own when the base plan's cycles differ)"""
     seed: int = 0
     """seed of the perturbations and of the generations' SUMO seeds"""
     eval_seeds: tuple[int, ...] = HELDOUT_SEEDS
@@ -95,6 +100,11 @@ class NESConfig:
         if self.offsets and self.method != "cmaes":
             raise ValueError("offsets=True: offsets are searched by method='cmaes' only (the "
                              "paper's NES searches the greens)")
+        if self.cycle not in CYCLES:
+            raise ValueError(f"cycle={self.cycle!r}; valid: {list(CYCLES)}")
+        if self.cycle == "own" and self.method != "cmaes":
+            raise ValueError("cycle='own': only method='cmaes' searches own cycles (the paper's "
+                             "NES holds all intersections to one shared cycle)")
         if not self.offset_sigma_s > 0:
             raise ValueError(f"offset_sigma_s={self.offset_sigma_s!r}; expected > 0 seconds")
         if self.method == "nes" and (self.pairs < 1 or self.budget < 2 * self.pairs):
