@@ -1,4 +1,4 @@
-"""NES against CMA-ES and random search at the same budget, on arterial5, held-out seeds.
+"""NES against CMA-ES and random search at the same budget, on a map (arterial5), held-out seeds.
 
 All of them search the same constrained parametrization: a vector of greens mapped onto the shared
 cycle by :meth:`PlanGeometry.feasible_point` (the mean implied cycle, clipped to what every
@@ -93,16 +93,16 @@ def run_random(base, evaluator, budget, seed, args):
     return best[1], curve
 
 
-def write_artifacts(base: SignalPlan, run: dict, root: Path, begin_s: int) -> Path:
-    """``root/arterial5-<method>/seed<k>/plan.json`` and ``plan.add.xml`` of one finished run
+def write_artifacts(base: SignalPlan, run: dict, root: Path, scenario) -> Path:
+    """``root/<scenario>-<method>/seed<k>/plan.json`` and ``plan.add.xml`` of one finished run
     (its greens and offsets on the base plan's phases), so anyone can rerun it in plain
     ``sumo -a`` or ``tsc bench --controllers plan:PATH`` without searching again."""
     plan = base.with_greens({t: list(g) for t, g in run["plan"].items()})
     plan = plan.with_offsets(run.get("offsets_s") or {})
-    out = root / f"arterial5-{run['method']}" / f"seed{run['seed']}"
+    out = root / f"{scenario.name}-{run['method']}" / f"seed{run['seed']}"
     out.mkdir(parents=True, exist_ok=True)
     plan.save(out / "plan.json")
-    plan.write_sumo_additional(out / "plan.add.xml", align_to_s=begin_s)
+    plan.write_sumo_additional(out / "plan.add.xml", align_to_s=scenario.begin_s)
     return out
 
 
@@ -112,6 +112,8 @@ METHODS = {"nes": run_nes, "cmaes": run_cmaes, "cmaes-offsets": run_cmaes_offset
 
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--scenario", default="arterial5",
+                   help="the map (its current plan is the start; use another --json per map)")
     p.add_argument("--methods", nargs="+", default=list(METHODS), choices=list(METHODS))
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     p.add_argument("--budget", type=int, default=NESConfig.budget, help="queries per run")
@@ -124,11 +126,14 @@ def main() -> int:
                    help="where each finished run's plan.json and plan.add.xml go")
     args = p.parse_args()
 
-    scenario = get_scenario("arterial5")
+    scenario = get_scenario(args.scenario)
     base = scenario.current_plan()
     path = Path(args.json)
     results = json.loads(path.read_text()) if path.exists() else {"runs": {}}
-    results.update({**stamp(), "heldout_seeds": list(HELDOUT)})
+    if results.get("scenario", "arterial5") != scenario.name:
+        raise SystemExit(f"{path} holds {results.get('scenario', 'arterial5')} runs; give "
+                         f"{scenario.name} its own --json")
+    results.update({**stamp(), "scenario": scenario.name, "heldout_seeds": list(HELDOUT)})
     if "current" not in results:
         results["current"] = summarize(evaluate_plan(scenario, base, HELDOUT,
                                                      workers=args.workers))
@@ -148,15 +153,14 @@ def main() -> int:
                                         "cycle_s": plan.shared_cycle_s, "heldout": held,
                                         "curve": curve}
                 write_json(path, results)
-                write_artifacts(base, results["runs"][key], Path(args.artifacts),
-                                scenario.begin_s)
+                write_artifacts(base, results["runs"][key], Path(args.artifacts), scenario)
                 print(f"{key}: waiting {held['waiting_time_s']['mean']:.2f} s, cycle "
                       f"{plan.shared_cycle_s} s, {time.time() - t0:.0f} s", flush=True)
     finally:
         evaluator.close()
     for run in results["runs"].values():  # also the runs read back (written before this)
         if run["budget"] == args.budget and run["method"] in args.methods:
-            write_artifacts(base, run, Path(args.artifacts), scenario.begin_s)
+            write_artifacts(base, run, Path(args.artifacts), scenario)
 
     cur = results["current"]["waiting_time_s"]["mean"]
     print(f"\n| method | seeds | held-out waiting (s), mean ± std over seeds | vs current "

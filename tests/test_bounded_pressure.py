@@ -56,4 +56,27 @@ def test_bad_specs_name_the_problem():
         get_controller("bounded-pressure:delta=x")
     ctrl = get_controller("bounded-pressure:delta=3,scale=2")
     assert ctrl.name == "bounded-pressure:delta=3,scale=2"
-    assert dict(ctrl.env_kwargs) == {"observation": "pressure"}
+    assert dict(ctrl.env_kwargs) == {"observation": "pressure", "cycle": "auto"}
+    with pytest.raises(ValueError, match="cycle='free'"):
+        get_controller("bounded-pressure:cycle=free")
+
+
+def test_own_cycle_mode_runs_the_requests_unprojected(short_arterial5):
+    from tsc_env.rollout import controller_env
+
+    env, policy = controller_env(short_arterial5, "bounded-pressure:delta=8,scale=2,cycle=own")
+    try:
+        assert env.cycle_mode == "own"
+        obs, _ = env.reset(seed=0)
+        acts = policy(obs)
+        _, _, _, _, infos = env.step(acts)
+        sums = set()
+        for a, x in acts.items():
+            spec = env.specs[a]
+            # whole seconds within the green bounds, no zero-sum projection onto a shared cycle
+            want = np.clip(np.rint(x), spec.min_green_s, spec.max_green_s)
+            np.testing.assert_array_equal(infos[a]["greens"], want)
+            sums.add(float(np.sum(infos[a]["greens"]) - np.sum(env.base_plan[a].greens_s)))
+        assert len(sums) > 1  # the intersections' cycles moved by different amounts
+    finally:
+        env.close()

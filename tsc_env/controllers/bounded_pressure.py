@@ -9,7 +9,10 @@ the ``pressure`` observation), ``base`` the env's base plan, ``delta`` (seconds)
 change and ``scale`` (vehicles) sets how much pressure difference saturates it. The env then
 clips and projects the request like any action (in shared mode onto the shared cycle, so the
 deviations end up zero-sum). Spec: ``bounded-pressure`` (around the scenario's current plan) or
-``bounded-pressure:plan=PATH,delta=5,scale=5`` (any of the keys).
+``bounded-pressure:plan=PATH,delta=5,scale=5,cycle=auto`` (any of the keys; ``cycle`` is the
+env's: ``auto`` shared where the plan's cycles agree, else own). ``cycle=own`` runs
+the env's own-cycle mode: each request is kept within the green bounds but not projected, so each
+intersection's cycle moves with its greens (the paper's bounded action without a zero-sum rule).
 """
 
 from __future__ import annotations
@@ -49,11 +52,12 @@ class BoundedPressurePolicy:
         return actions
 
 
-_KEYS = ("plan", "delta", "scale")
+_KEYS = ("plan", "delta", "scale", "cycle")
+_CYCLES = ("auto", "shared", "own")
 
 
 def bounded_pressure_controller(arg: str | None) -> Controller:
-    """The registry's factory for ``bounded-pressure[:plan=PATH,delta=S,scale=V]``."""
+    """The registry's factory for ``bounded-pressure[:plan=PATH,delta=S,scale=V,cycle=C]``."""
     opts: dict[str, str] = {}
     for item in (arg or "").split(","):
         if not item:
@@ -70,13 +74,18 @@ def bounded_pressure_controller(arg: str | None) -> Controller:
         raise ValueError(f"controller 'bounded-pressure:{arg}': delta and scale must be "
                          "numbers") from None
     path = opts.get("plan")
+    cycle = opts.get("cycle", "auto")
+    if cycle not in _CYCLES:
+        raise ValueError(f"controller 'bounded-pressure:{arg}': cycle={cycle!r}; valid: "
+                         f"{list(_CYCLES)}")
 
     def make_policy(env):
         return BoundedPressurePolicy(env, delta, scale)
 
     name = "bounded-pressure" + (f":{arg}" if arg else "")
-    return Controller(name, make_policy=make_policy, env_kwargs={"observation": "pressure"},
+    return Controller(name, make_policy=make_policy,
+                      env_kwargs={"observation": "pressure", "cycle": cycle},
                       plan=(lambda sc: SignalPlan.load(path)) if path else None)
 
 
-bounded_pressure_controller.usage = "bounded-pressure[:plan=PATH,delta=S,scale=V]"
+bounded_pressure_controller.usage = "bounded-pressure[:plan=PATH,delta=S,scale=V,cycle=C]"
