@@ -18,6 +18,7 @@ from tsc_env.seeds import HELDOUT_SEEDS
 
 REQUIRED = {"train-offline": ["--dataset", "D", "--base-plan", "B"]}
 CONFIGS = {"nes": NESConfig, "train-offline": OfflineConfig, "pipeline": PipelineConfig}
+# tsc search is tsc nes with another default method (tests/test_cmaes.py)
 RENAMED = {("train-offline", "delta_s"): "--delta"}
 
 
@@ -82,4 +83,4 @@ def test_base_commands_import_no_torch():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
     assert out.strip() == "False"
-    assert set(ALGORITHM_COMMANDS) == set(CONFIGS)
+    assert set(ALGORITHM_COMMANDS) == set(CONFIGS) | {"search"}

@@ -153,3 +153,17 @@ def test_make_trainer_picks_the_method(tiny_scenario):
     assert isinstance(make_trainer(base, ev, NESConfig()), NESTrainer)
     with pytest.raises(ValueError, match="method"):
         NESTrainer(base, ev, CMA)
+
+
+def test_tsc_search_is_tsc_nes_with_cmaes_by_default():
+    from tsc_algos.cli import build_parser
+    from tsc_algos.config_cli import config_from_args
+
+    search = build_parser(["search"]).parse_args(["search"])
+    nes = build_parser(["nes"]).parse_args(["nes"])
+    assert config_from_args(NESConfig, search).method == "cmaes"
+    assert config_from_args(NESConfig, nes) == NESConfig()  # the paper's NES, unchanged
+    assert search.out == "runs/search" and search.func is nes.func
+    both = build_parser(["search"]).parse_args(["search", "--method", "nes", "--offsets"])
+    with pytest.raises(ValueError, match="offsets"):
+        config_from_args(NESConfig, both)

@@ -243,7 +243,7 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
     return 0
 
 
-ALGORITHM_COMMANDS = ("nes", "train-offline", "pipeline")
+ALGORITHM_COMMANDS = ("nes", "search", "train-offline", "pipeline")
 """Commands whose options are generated from config dataclasses (modules that import torch)."""
 
 
@@ -352,9 +352,21 @@ def build_parser(commands: Collection[str] | None = None) -> argparse.ArgumentPa
     q.add_argument("--out", required=True)
     q.set_defaults(func=cmd_data_merge)
 
-    p = sub.add_parser("nes", help="optimize the fixed-time plan with NES or CMA-ES (--method; "
-                       "resumes from --out)")
-    if "nes" in options:
+    _add_search_parser(sub, "nes", options, "nes", "runs/nes",
+                       "optimize the fixed-time plan with the paper's NES (--method cmaes for "
+                       "CMA-ES; resumes from --out)")
+    _add_search_parser(sub, "search", options, "cmaes", "runs/search",
+                       "optimize the fixed-time plan with the best search measured (CMA-ES, "
+                       "docs/nes.md; the options of tsc nes; resumes from --out)")
+    return parser
+
+
+def _add_search_parser(sub, name: str, options: Collection[str], method: str, out: str,
+                       help_text: str) -> None:
+    """``tsc nes`` (the paper's NES by default) and ``tsc search`` (CMA-ES by default): one
+    command, :class:`NESConfig`'s options, another default ``--method``."""
+    p = sub.add_parser(name, help=help_text)
+    if name in options:
         from tsc_algos.nes.trainer import NESConfig
 
         p.add_argument("--scenario", default="arterial5")
@@ -368,9 +380,9 @@ def build_parser(commands: Collection[str] | None = None) -> argparse.ArgumentPa
         p.add_argument("--ray-address", default=None, help="join an existing Ray cluster")
         p.add_argument("--no-record", action="store_true",
                        help="do not record the queries into OUT/dataset")
-        p.add_argument("--out", default="runs/nes")
+        p.add_argument("--out", default=out)
+        p.set_defaults(method=method)
     p.set_defaults(func=cmd_nes)
-    return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
