@@ -55,13 +55,16 @@ def test_it_is_pycmas_own_loop_on_the_shared_cycle(tiny_scenario, pool, full_run
         xs = es.ask()
         plans = [base.with_vector(integer_members(geom, [geom.feasible_point(x)])[0])
                  for x in xs]
-        runs = pool.evaluate(plans, 2_000_000 * (CMA.seed + 1) + gen)
-        es.tell(xs, [r.metrics.waiting_time_s for r in runs])
         row = trainer.state.history[gen]
         assert row["asked"] == [np.asarray(x, float).tolist() for x in xs]
         assert [m["greens"] for m in row["members"]] == [p.to_vector().tolist() for p in plans]
-        assert [m["waiting_time_s"] for m in row["members"]] == [
-            r.metrics.waiting_time_s for r in runs]
+        assert row["sumo_seed"] == 2_000_000 * (CMA.seed + 1) + gen
+        # the same plans on the same seed give the same runs (the evaluators' tests): tell
+        # pycma what the trainer measured, checked here on the generation's first member
+        if gen == 0:
+            first = pool.evaluate(plans[:1], row["sumo_seed"])[0].metrics.waiting_time_s
+            assert first == row["members"][0]["waiting_time_s"]
+        es.tell(xs, [m["waiting_time_s"] for m in row["members"]])
     expected = base.with_vector(integer_members(geom, [geom.feasible_point(
         es.result.xfavorite)])[0])
     assert plan == expected
