@@ -18,7 +18,11 @@ module imports this package, never the reverse).
 
 from tsc_env.plan.errors import PlanError
 from tsc_env.plan.model import MAX_DURATION_S, PLAN_FORMAT, IntersectionProgram, Phase, SignalPlan
-from tsc_env.plan.projection import project_capped_simplex, round_preserving_sum
+from tsc_env.plan.projection import (
+    project_capped_simplex,
+    project_whole_seconds,
+    round_preserving_sum,
+)
 from tsc_env.plan.sumo_xml import tl_logic_additional
 
 __all__ = [
@@ -29,6 +33,7 @@ __all__ = [
     "PlanError",
     "SignalPlan",
     "project_capped_simplex",
+    "project_whole_seconds",
     "round_preserving_sum",
     "tl_logic_additional",
 ]

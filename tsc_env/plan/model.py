@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from tsc_env.plan.errors import PlanError
-from tsc_env.plan.projection import project_capped_simplex, round_preserving_sum
+from tsc_env.plan.projection import project_whole_seconds
 from tsc_env.plan.sumo_xml import tl_logic_additional
 from tsc_env.util import atomic_write_text, short_repr
 
@@ -186,8 +186,9 @@ class IntersectionProgram:
         """Closest feasible integer greens to a request, for the given cycle length.
 
         The Euclidean projection onto ``{sum g = cycle_s - L, min <= g <= max}`` (a capped simplex,
-        solved by bisection on the common shift), then rounded to whole seconds by largest
-        remainder so that the sum and the bounds still hold exactly. Without ``cycle_s`` the
+        solved exactly for the common shift), then rounded to whole seconds by largest remainder
+        so that the sum and the bounds still hold exactly
+        (:func:`~tsc_env.plan.projection.project_whole_seconds`). Without ``cycle_s`` the
         greens are only clipped to their bounds and rounded (each intersection its own cycle).
         """
         x = np.asarray(greens_s, dtype=float).reshape(-1)
@@ -209,8 +210,7 @@ class IntersectionProgram:
         if not lo_c <= cycle_s <= hi_c:
             raise PlanError(f"intersection {self.tls_id!r}: cycle {cycle_s} s is infeasible; its "
                             f"greens allow cycles in [{lo_c}, {hi_c}] s")
-        return round_preserving_sum(project_capped_simplex(x, lo, hi, float(total)), lo, hi,
-                                    total)
+        return project_whole_seconds(x, lo, hi, total)
 
     # -- serialization -----------------------------------------------------------------------
     def to_dict(self) -> dict:
