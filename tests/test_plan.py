@@ -7,8 +7,11 @@ agreeing with itself.
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import itertools
 import json
+import pickle
 import subprocess
 import xml.etree.ElementTree as ET
 
@@ -332,6 +335,22 @@ def test_program_derived_quantities():
         with pytest.raises(PlanError):
             p.with_greens(bad)
 
+
+
+def test_cached_derived_quantities_leave_identity_alone():
+    """greens_s, lost_time_s, cycle_s and phase_ends_s are cached on the frozen program: a
+    program read before and one never read are equal, hash alike, repr, replace, pickle and JSON
+    alike, and the pickle holds only the fields (the caches are rebuilt after loading)."""
+    read, fresh = two_phase(greens=(12, 9)), two_phase(greens=(12, 9))
+    assert (read.cycle_s, read.lost_time_s, read.greens_s) == (27, 6, (12, 9))
+    assert read.phase_ends_s == (12, 15, 24, 27)
+    assert read == fresh and hash(read) == hash(fresh) and repr(read) == repr(fresh)
+    assert pickle.dumps(read) == pickle.dumps(fresh)
+    loaded = pickle.loads(pickle.dumps(read))
+    assert loaded == read and "cycle_s" not in vars(loaded) and loaded.cycle_s == 27
+    assert copy.deepcopy(read) == read and read.to_dict() == fresh.to_dict()
+    changed = dataclasses.replace(read, phases=(Phase("Gr", 20), *read.phases[1:]))
+    assert changed.greens_s == (20, 9) and changed.cycle_s == 35 and read.cycle_s == 27
 
 # ---------------------------------------------------------------------------------------------
 # 4. SignalPlan: vectors, greens, JSON

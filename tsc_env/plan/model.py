@@ -13,11 +13,14 @@ never exist. Durations are integer seconds because SUMO runs with ``--step-lengt
 
 from __future__ import annotations
 
+import functools
+import itertools
 import json
 import math
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -93,12 +96,13 @@ class IntersectionProgram:
                             f"positions in a program of {len(self.phases)} phases")
         if self.green_indices[0] != 0:
             raise PlanError(f"{where}: the program must start with a green phase")
+        greens = set(self.green_indices)
         for k, p in enumerate(self.phases):
-            if not isinstance(p.state, str) or not p.state or not set(p.state) <= SUMO_STATE_CHARS:
+            if not isinstance(p.state, str) or not _is_signal_state(p.state):
                 raise PlanError(f"{where}: phase {k} state {short_repr(p.state)} must be a "
                                 "non-empty string of SUMO signal characters "
                                 f"{''.join(sorted(SUMO_STATE_CHARS))!r}")
-            if not _is_whole(p.duration_s) or p.duration_s < (1 if k in self.green_indices else 0):
+            if not _is_whole(p.duration_s) or p.duration_s < (1 if k in greens else 0):
                 raise PlanError(f"{where}: phase {k} has duration {short_repr(p.duration_s)}; "
                                 "durations are whole seconds, greens at least 1 s")
             if p.duration_s > MAX_DURATION_S:
@@ -123,27 +127,41 @@ class IntersectionProgram:
         if not isinstance(self.offset_s, int) or isinstance(self.offset_s, bool):
             object.__setattr__(self, "offset_s", int(self.offset_s))
 
+    def __getstate__(self) -> dict:
+        """The fields only: the cached derived values (:data:`_DERIVED`) are recomputed on first
+        use, so a pickle holds exactly what it held before they were cached."""
+        return {k: v for k, v in self.__dict__.items() if k not in _DERIVED}
+
     # -- derived quantities ------------------------------------------------------------------
+    # Cached (functools.cached_property writes the instance __dict__, which a frozen dataclass
+    # without __slots__ allows): the env reads them every step and trace sample. Equality, hash,
+    # repr, replace() and JSON use the fields only, and __getstate__ leaves the caches out.
     @property
     def n_greens(self) -> int:
         """Number of controllable green phases."""
         return len(self.green_indices)
 
-    @property
+    @cached_property
     def greens_s(self) -> tuple[int, ...]:
         """Green durations of this plan, seconds, in cycle order."""
         return tuple(self.phases[i].duration_s for i in self.green_indices)
 
-    @property
+    @cached_property
     def lost_time_s(self) -> int:
         """Sum of the fixed transition durations (yellow, all-red), seconds."""
         greens = set(self.green_indices)
         return sum(p.duration_s for k, p in enumerate(self.phases) if k not in greens)
 
-    @property
+    @cached_property
     def cycle_s(self) -> int:
         """Cycle length: greens plus lost time, seconds."""
         return sum(self.greens_s) + self.lost_time_s
+
+    @cached_property
+    def phase_ends_s(self) -> tuple[int, ...]:
+        """Where each phase ends within the cycle, seconds from the start of green 1 (the running
+        sum of the durations; the last is :attr:`cycle_s`)."""
+        return tuple(itertools.accumulate(p.duration_s for p in self.phases))
 
     @property
     def cycle_range_s(self) -> tuple[int, int]:
@@ -172,11 +190,12 @@ class IntersectionProgram:
         if greens.shape != (self.n_greens,):
             raise PlanError(f"intersection {self.tls_id!r}: expected {self.n_greens} greens, "
                             f"got {greens.size}")
-        if not np.all(np.isfinite(greens)) or not np.all(greens == np.round(greens)):
-            raise PlanError(f"intersection {self.tls_id!r}: greens {greens.tolist()} must be "
+        values = greens.tolist()  # plain floats: a handful of greens, numpy's calls cost more
+        if not all(math.isfinite(g) and g.is_integer() for g in values):
+            raise PlanError(f"intersection {self.tls_id!r}: greens {values} must be "
                             "whole seconds")
         phases = list(self.phases)
-        for idx, g in zip(self.green_indices, greens):
+        for idx, g in zip(self.green_indices, values):
             phases[idx] = Phase(phases[idx].state, int(g))
         cycle = sum(p.duration_s for p in phases)
         return replace(self, phases=tuple(phases),
@@ -264,6 +283,17 @@ class IntersectionProgram:
             max_green_s=tuple(_whole(v, f"{where} max_green_s") for v in data["max_green_s"]),
             offset_s=_whole(data.get("offset_s", 0), f"{where} offset_s"),
         )
+
+
+_DERIVED = frozenset({"greens_s", "lost_time_s", "cycle_s", "phase_ends_s"})
+"""The cached properties of :class:`IntersectionProgram` (kept out of its pickles)."""
+
+
+@functools.lru_cache(maxsize=4096)
+def _is_signal_state(state: str) -> bool:
+    """A non-empty string of SUMO signal characters (cached: every program rebuilt each step
+    repeats the net's few state strings)."""
+    return bool(state) and set(state) <= SUMO_STATE_CHARS
 
 
 def _check_keys(data: Mapping, keys: Sequence[str], where: str,
