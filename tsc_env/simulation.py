@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 import traci.constants as tc
 
-from tsc_env.plan import IntersectionProgram
+from tsc_env.plan import IntersectionProgram, Phase
 
 _LIVE_LIBSUMO: Simulation | None = None
 """The libsumo simulation that is open in this process, if any."""
@@ -191,6 +191,9 @@ class Simulation:
     config: SimulationConfig
     _conn: object = field(default=None, init=False, repr=False)
     _program_flip: dict[str, int] = field(default_factory=dict, init=False, repr=False)
+    _phases: dict[tuple[int, str], object] = field(default_factory=dict, init=False, repr=False)
+    """The run's ``trafficlight.Phase`` objects by (duration, state), built once each: every
+    installed program repeats the net's transitions and a few green durations."""
     _now: int | None = field(default=None, init=False, repr=False)
     """Simulation time tracked on the Python side (error messages after SUMO died)."""
     failure: str | None = field(default=None, init=False)
@@ -240,6 +243,7 @@ class Simulation:
             self._conn = traci.getConnection(label)
         self.backend = backend
         self._program_flip = {}
+        self._phases = {}
         self._now = int(cfg.begin_s)
         self.failure = None
         return self
@@ -385,14 +389,23 @@ class Simulation:
         tl = self.conn.trafficlight
         flip = self._program_flip.get(program.tls_id, 0)
         self._program_flip[program.tls_id] = 1 - flip
-        phases = [tl.Phase(float(p.duration_s), p.state) for p in program.phases]
-        logic = tl.Logic(f"tsc-{flip}", 0, 0, phases)
+        logic = tl.Logic(f"tsc-{flip}", 0, 0, [self._phase(tl, p) for p in program.phases])
         try:
             tl.setProgramLogic(program.tls_id, logic)
             tl.setProgram(program.tls_id, logic.programID)
             tl.setPhase(program.tls_id, 0)
         except Exception as exc:
             self._fail(exc, f"installing the plan of intersection {program.tls_id!r}")
+
+    def _phase(self, tl, phase: Phase):
+        """The ``tl.Phase`` of ``phase`` (seconds, state), from this run's cache: a Logic only
+        reads its phases (libsumo's copies them, traci's sends them), so one object serves every
+        program that has that phase."""
+        key = (phase.duration_s, phase.state)
+        made = self._phases.get(key)
+        if made is None:
+            made = self._phases[key] = tl.Phase(float(phase.duration_s), phase.state)
+        return made
 
     def signal_state(self, tls_id: str) -> str:
         return self.conn.trafficlight.getRedYellowGreenState(tls_id)
