@@ -7,7 +7,15 @@ import numpy as np
 import pytest
 
 from tsc_env.faults import FaultModel, RandomOutages
-from tsc_env.observations import AgentSpec, DefaultObservation, PressureObservation, Reading
+from tsc_env.observations import (
+    AgentSpec,
+    DefaultObservation,
+    LaneLayout,
+    PressureObservation,
+    QueueObservation,
+    Reading,
+    ReadingBatch,
+)
 from tsc_env.sensors import FAULT_FILLS, Sensors
 
 INF = np.inf
@@ -181,3 +189,63 @@ def test_the_env_asks_its_sensors(short_arterial5):
         box = env.sensors.space(env.specs[a])
         np.testing.assert_array_equal(env.observation_space(a).high, box.high)
     env.close()
+
+
+# -- all agents at once: ReadingBatch, ObservationFunction.observe_batch, Sensors.observe_batch --
+def batch_of_three(rng: np.random.Generator) -> ReadingBatch:
+    """Three agents with 3, 1 and 2 incoming lanes, random float32 camera data (empty lanes,
+    speeds above the limit included), as the env reads it: one strided column per quantity."""
+    counts = {"A": 3, "B": 1, "C": 2}
+    specs = {a: AgentSpec(a, tuple(f"{a}_{i}" for i in range(n)),
+                          rng.uniform(5, 20, n).astype(F32), 2, np.full(2, 5.0, F32),
+                          np.full(2, 60.0, F32), (f"{a}_out",), (((0, 0),), ((n - 1, 0),)))
+             for a, n in counts.items()}
+    layout = LaneLayout.of(specs)
+    table = np.stack([rng.integers(0, 5, 6), rng.integers(0, 9, 6), rng.uniform(0, 40, 6),
+                      rng.uniform(0, 300, 6)], axis=1).astype(F32)
+    lanes = {"queue": table[:, 0], "vehicles": table[:, 1], "speed": table[:, 2],
+             "waiting": table[:, 3], "out_vehicles": rng.integers(0, 9, 3).astype(F32)}
+    greens = {a: rng.integers(5, 60, 2).astype(F32) for a in counts}
+    return ReadingBatch(lanes, layout, greens, {a: 83.0 for a in counts}, 0.3)
+
+
+class DoubledDefault(DefaultObservation):
+    """A subclass with its own __call__: observe_batch must use it, not the vectorized one."""
+
+    def __call__(self, reading, spec):
+        return 2 * super().__call__(reading, spec)
+
+
+@pytest.mark.parametrize("fn", [DefaultObservation(), QueueObservation(), PressureObservation(),
+                                DoubledDefault()], ids=lambda f: type(f).__name__)
+def test_observe_batch_is_one_call_per_agent_bit_for_bit(fn):
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        batch = batch_of_three(rng)
+        got = fn.observe_batch(batch, ["A", "B", "C"])
+        assert list(got) == ["A", "B", "C"]
+        for a, obs in got.items():
+            want = fn(batch.reading(a), batch.layout.specs[a])
+            assert obs.dtype == want.dtype == F32
+            np.testing.assert_array_equal(obs, want)
+
+
+def test_sensors_observe_batch_is_observe_per_agent():
+    """Cameras up and down (A down at 150 s), both fills, flag on: the same observations, flags
+    and remembered readings as asking agent by agent."""
+    faults = FaultModel.schedule([("A", 100, 200)])
+    for fill in FAULT_FILLS:
+        batched, single = (Sensors(DefaultObservation(), faults, fill=fill) for _ in range(2))
+        for s in (batched, single):
+            s.reset(["A", "B", "C"], seed=0, n_cycles=4)
+        rng = np.random.default_rng(1)
+        for k, t in enumerate((UP_S, DOWN_S, UP_S + 200)):
+            batch = batch_of_three(rng)
+            got = batched.observe_batch(batch, ["A", "B", "C"], k, t)
+            for a in "ABC":
+                want = single.observe(batch.layout.specs[a], batch.reading(a), k, t)
+                assert got[a][1] == want[1] and type(got[a][1]) is bool
+                np.testing.assert_array_equal(got[a][0], want[0])
+                assert got[a][0].dtype == want[0].dtype
+        for a in "ABC":
+            np.testing.assert_array_equal(batched.last_valid(a).queue, single.last_valid(a).queue)

@@ -107,6 +107,7 @@ The rewards are computed here from the same run and never pass through the senso
 
 from __future__ import annotations
 
+import bisect
 import contextlib
 import dataclasses
 import os
@@ -125,7 +126,13 @@ from pettingzoo.utils.conversions import parallel_to_aec
 from tsc_env.faults import FaultModel, resolve_faults
 from tsc_env.metrics import EpisodeMetrics, episode_metrics
 from tsc_env.network import green_movements, lane_edge, network_edges, read_layouts
-from tsc_env.observations import AgentSpec, ObservationFunction, Reading, make_observation
+from tsc_env.observations import (
+    AgentSpec,
+    LaneLayout,
+    ObservationFunction,
+    ReadingBatch,
+    make_observation,
+)
 from tsc_env.plan import IntersectionProgram, PlanError, SignalPlan
 from tsc_env.rewards import RewardFn, co2_cycle_reward, cycle_reward, needs_co2, resolve_reward
 from tsc_env.scenarios import Scenario, get_scenario
@@ -336,17 +343,11 @@ class CycleSignalEnv(ParallelEnv):
 
     def _index_lanes(self) -> None:
         """The observed lanes of all agents concatenated (one SUMO read for all), with each
-        agent's slice: incoming lanes, and outgoing lanes for the functions that need them."""
+        agent's slice (:class:`~tsc_env.observations.LaneLayout`): incoming lanes, and outgoing
+        lanes for the functions that need them."""
         self._lanes = [ln for a in self.possible_agents for ln in self.specs[a].incoming_lanes]
-        counts = [len(self.specs[a].incoming_lanes) for a in self.possible_agents]
-        starts = np.cumsum([0, *counts])
-        self._slices = {a: slice(int(s), int(s) + c)
-                        for a, s, c in zip(self.possible_agents, starts, counts)}
         self._out_lanes = [ln for a in self.possible_agents for ln in self.specs[a].outgoing_lanes]
-        counts = [len(self.specs[a].outgoing_lanes) for a in self.possible_agents]
-        starts = np.cumsum([0, *counts])
-        self._out_slices = {a: slice(int(s), int(s) + c)
-                            for a, s, c in zip(self.possible_agents, starts, counts)}
+        self._layout = LaneLayout.of({a: self.specs[a] for a in self.possible_agents})
 
     def _index_edges(self, junction_waiting: bool) -> None:
         """The edges read every second for the rewards: global = every road edge (plus
@@ -449,8 +450,7 @@ class CycleSignalEnv(ParallelEnv):
         self._last_traces = None
         self.agents = list(self.possible_agents)
         self._done = False
-        lanes = self._read_lanes()
-        observed = {a: self._observation(a, lanes) for a in self.agents}
+        observed = self._observe_all(self._read_lanes())
         obs = {a: o for a, (o, _) in observed.items()}
         infos = {a: {"greens": self._last_greens[a].copy(), "cycle_s": self._info_cycle(a),
                      "time_s": self._time, "switch_s": self._next_cycle_start(a, self._time),
@@ -498,9 +498,9 @@ class CycleSignalEnv(ParallelEnv):
         trace_down: dict[str, list[bool]] = {a: [] for a in self.agents}
         for k in range(n_steps):
             if self.record_trace:
-                lanes = self._read_lanes()
-                for a in self.agents:
-                    o, down = self._observation(a, lanes, cycle_time_s=k * d, remember=False)
+                sampled = self._observe_all(self._read_lanes(), cycle_time_s=k * d,
+                                            remember=False)
+                for a, (o, down) in sampled.items():
                     trace_obs[a].append(o)
                     trace_down[a].append(down)
             self._run_to(t0 + min(C, (k + 1) * d), segments, wait[k],
@@ -542,10 +542,11 @@ class CycleSignalEnv(ParallelEnv):
             if truncated and self.infos_mode == "full":
                 info["episode"] = self._metrics.to_dict()
             rewards[a] = float(self._reward_fn(a, r_local, r_global, info))
-            obs[a], down = self._observation(a, lanes)
-            if self.missing_flag:
-                info["observation_missing"] = down
             infos[a] = info
+        for a, (o, down) in self._observe_all(lanes).items():  # every agent at once
+            obs[a] = o
+            if self.missing_flag:
+                infos[a]["observation_missing"] = down
         self._last_traces = traces if self.record_trace else None
         terminations = dict.fromkeys(self.agents, False)
         truncations = dict.fromkeys(self.agents, truncated)
@@ -714,24 +715,22 @@ class CycleSignalEnv(ParallelEnv):
             out["out_vehicles"] = self._sim.read_lanes(self._out_lanes)[:, 1]
         return out
 
-    def _reading(self, agent: str, lanes: Mapping[str, np.ndarray], time_s: int) -> Reading:
-        """The agent's true reading at ``time_s``: its slice of ``lanes``, its last greens and
+    def _readings(self, lanes: Mapping[str, np.ndarray], time_s: int) -> ReadingBatch:
+        """Every agent's true reading at ``time_s``: its slice of ``lanes``, its last greens and
         cycle, the time fraction of the episode."""
-        s, sc = self._slices[agent], self.scenario
-        return Reading(lanes["queue"][s], lanes["vehicles"][s], lanes["speed"][s],
-                       lanes["waiting"][s], self._last_greens[agent], self._last_cycle[agent],
-                       float(np.clip((time_s - sc.begin_s) / (sc.end_s - sc.begin_s), 0.0, 1.0)),
-                       out_vehicles=(lanes["out_vehicles"][self._out_slices[agent]]
-                                     if "out_vehicles" in lanes else None))
+        sc = self.scenario
+        fraction = min(max((time_s - sc.begin_s) / (sc.end_s - sc.begin_s), 0.0), 1.0)
+        return ReadingBatch(lanes, self._layout, self._last_greens, self._last_cycle,
+                            float(fraction))
 
-    def _observation(self, agent: str, lanes: Mapping[str, np.ndarray], *,
-                     cycle_time_s: int = 0, remember: bool = True) -> tuple[np.ndarray, bool]:
-        """The agent's observation at ``time_s + cycle_time_s`` and whether it is missing, from
-        the sensors. ``remember``: cycle boundaries only, so the ``last`` fill (and hence every
-        observation) never depends on ``record_trace``."""
+    def _observe_all(self, lanes: Mapping[str, np.ndarray], *, cycle_time_s: int = 0,
+                     remember: bool = True) -> dict[str, tuple[np.ndarray, bool]]:
+        """Each agent's observation at ``time_s + cycle_time_s`` and whether it is missing, from
+        the sensors, in agent order. ``remember``: cycle boundaries only, so the ``last`` fill
+        (and hence every observation) never depends on ``record_trace``."""
         t = self._time + cycle_time_s
-        return self.sensors.observe(self.specs[agent], self._reading(agent, lanes, t),
-                                    self._cycle_index, t, remember=remember)
+        return self.sensors.observe_batch(self._readings(lanes, t), self.agents,
+                                          self._cycle_index, t, remember=remember)
 
     def _trace(self, agent: str, segments: list[tuple[int, IntersectionProgram]],
                obs: list[np.ndarray], local: np.ndarray, glob: np.ndarray,
@@ -743,19 +742,14 @@ class CycleSignalEnv(ParallelEnv):
         C, d = self.decision_s, self.delta_s
         starts = np.arange(0, C, d)
         durations = np.minimum(d, C - starts)
-        prog = segments[0][1]
-        green_of_phase = {k: i for i, k in enumerate(prog.green_indices)}
-        phase_idx = np.empty(starts.size, np.int64)
-        for i, t in enumerate(t0 + starts):
-            start, run = next((sg for sg in reversed(segments) if sg[0] <= t), segments[0])
-            bounds = np.cumsum([p.duration_s for p in run.phases])
-            phase_idx[i] = np.searchsorted(bounds, (t - start) % run.cycle_s, side="right")
+        green_of_phase = {k: i for i, k in enumerate(segments[0][1].green_indices)}
+        phase_idx = [_phase_at(segments, t0 + s) for s in range(0, C, d)]
         return {
             "time_s": (t0 + starts).astype(np.int64),
             "duration_s": durations.astype(np.int64),
             "observation": np.stack(obs).astype(np.float32),
-            "phase_index": phase_idx.astype(np.int64),
-            "green": np.array([green_of_phase.get(int(k), -1) for k in phase_idx], np.int64),
+            "phase_index": np.array(phase_idx, np.int64),
+            "green": np.array([green_of_phase.get(k, -1) for k in phase_idx], np.int64),
             "reward_local": (-local).astype(np.float32),
             "reward_global": (-glob).astype(np.float32),
         }
@@ -775,6 +769,14 @@ class CycleSignalEnv(ParallelEnv):
         sim, self._sim = getattr(self, "_sim", None), None
         if sim is not None:
             sim.close()
+
+
+def _phase_at(segments: list[tuple[int, IntersectionProgram]], t: int) -> int:
+    """The phase (position in its program) running at second ``t``: that of the last segment
+    (cycle start, program) started at or before ``t`` (else the first), at ``t``'s position in
+    its cycle."""
+    start, run = next((sg for sg in reversed(segments) if sg[0] <= t), segments[0])
+    return bisect.bisect_right(run.phase_ends_s, (t - start) % run.cycle_s)
 
 
 def _whole_seconds(x: object) -> bool:

@@ -20,11 +20,16 @@ name        per agent vector (in order)                                         
 A custom observation is any callable ``f(reading, spec) -> np.ndarray``; its space is a ``Box``
 of unbounded floats whose shape comes from calling it once on an empty reading. For exact bounds,
 subclass :class:`ObservationFunction` and implement :meth:`~ObservationFunction.space`.
+
+The env asks for every agent's observation at once (:meth:`ObservationFunction.observe_batch`,
+from a :class:`ReadingBatch`: each lane quantity of all agents in one array). By default that is
+one ``f(reading, spec)`` call per agent; ``default`` and ``queue`` compute it in one numpy pass
+over all lanes instead, with the same float32 operations, so the values are the same bit for bit.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -86,8 +91,81 @@ class Reading:
                    out_vehicles=np.zeros(len(spec.outgoing_lanes), np.float32))
 
 
+@dataclass(frozen=True)
+class LaneLayout:
+    """Where each agent's lanes sit in the env's single read of all observed lanes (fixed for
+    an env): the agents' incoming lanes concatenated in agent order, likewise the outgoing ones.
+
+    Attributes:
+        specs: each agent's :class:`AgentSpec`.
+        slices / out_slices: each agent's incoming / outgoing lanes in the concatenation.
+        lane_speed_mps: the speed limit of every incoming lane of the concatenation (float32).
+    """
+
+    specs: Mapping[str, AgentSpec]
+    slices: Mapping[str, slice]
+    out_slices: Mapping[str, slice]
+    lane_speed_mps: np.ndarray
+
+    @classmethod
+    def of(cls, specs: Mapping[str, AgentSpec]) -> LaneLayout:
+        """The layout of ``specs``' lanes, in the mapping's agent order."""
+        return cls(specs, _slices({a: len(s.incoming_lanes) for a, s in specs.items()}),
+                   _slices({a: len(s.outgoing_lanes) for a, s in specs.items()}),
+                   np.concatenate([np.zeros(0, np.float32)]
+                                  + [np.asarray(s.lane_speed_mps, np.float32)
+                                     for s in specs.values()]))
+
+
+def _slices(counts: Mapping[str, int]) -> dict[str, slice]:
+    """Consecutive slices of the given lengths, in the mapping's order."""
+    out, start = {}, 0
+    for key, n in counts.items():
+        out[key] = slice(start, start + n)
+        start += n
+    return out
+
+
+@dataclass(frozen=True)
+class ReadingBatch:
+    """Every agent's reading at one instant, as the env reads it: each lane quantity as one array
+    over all agents' lanes (:class:`LaneLayout`), plus each agent's last greens and cycle and the
+    time fraction. :meth:`reading` cuts out one agent's :class:`Reading` (views, no copies).
+
+    Attributes:
+        lanes: ``queue``, ``vehicles``, ``speed`` (mean speed, m/s), ``waiting`` (s) of every
+            incoming lane, and ``out_vehicles`` of every outgoing lane when it was read.
+        layout: the agents' positions in those arrays.
+        last_greens_s / cycle_s: per agent, as in :class:`Reading`.
+        time_fraction: as in :class:`Reading`, the same for all agents.
+    """
+
+    lanes: Mapping[str, np.ndarray]
+    layout: LaneLayout
+    last_greens_s: Mapping[str, np.ndarray]
+    cycle_s: Mapping[str, float]
+    time_fraction: float
+
+    def reading(self, agent: str) -> Reading:
+        """The agent's :class:`Reading`: its slice of every lane array."""
+        s, lanes = self.layout.slices[agent], self.lanes
+        out = lanes.get("out_vehicles")
+        return Reading(lanes["queue"][s], lanes["vehicles"][s], lanes["speed"][s],
+                       lanes["waiting"][s], self.last_greens_s[agent], self.cycle_s[agent],
+                       self.time_fraction,
+                       out_vehicles=None if out is None else out[self.layout.out_slices[agent]])
+
+    def tail(self, agent: str) -> np.ndarray:
+        """The agent's last greens / C and the time fraction (float32), the end of the named
+        observations (:func:`_tail`)."""
+        greens = (np.asarray(self.last_greens_s[agent], dtype=np.float32)
+                  / np.float32(self.cycle_s[agent]))
+        return np.append(greens, np.float32(self.time_fraction))
+
+
 class ObservationFunction:
-    """Base class: ``space(spec)`` gives the Box, ``__call__(reading, spec)`` the vector."""
+    """Base class: ``space(spec)`` gives the Box, ``__call__(reading, spec)`` the vector;
+    ``observe_batch`` gives several agents' vectors at one instant (by default, one call each)."""
 
     name = "custom"
     needs_outgoing = False
@@ -99,6 +177,17 @@ class ObservationFunction:
 
     def __call__(self, reading: Reading, spec: AgentSpec) -> np.ndarray:
         raise NotImplementedError
+
+    def observe_batch(self, batch: ReadingBatch, agents: Sequence[str]) -> dict[str, np.ndarray]:
+        """The observations of ``agents`` from ``batch``, in that order: ``self(reading, spec)``
+        for each. A subclass may compute them together; it must give what the calls give."""
+        specs = batch.layout.specs
+        return {a: self(batch.reading(a), specs[a]) for a in agents}
+
+    def _calls_own(self, cls: type) -> bool:
+        """Whether this object's ``__call__`` is ``cls``'s: a subclass that redefines it gets the
+        per-agent :meth:`observe_batch`, never ``cls``'s vectorized one."""
+        return type(self).__call__ is cls.__call__
 
 
 def _tail(reading: Reading) -> list[np.ndarray]:
@@ -125,6 +214,24 @@ class DefaultObservation(ObservationFunction):
         return np.concatenate([np.asarray(x, dtype=np.float32) for x in lanes]
                               + _tail(reading)).astype(np.float32)
 
+    def observe_batch(self, batch: ReadingBatch, agents: Sequence[str]) -> dict[str, np.ndarray]:
+        """:meth:`__call__` for every agent from one pass over all lanes: the per-lane rows
+        (queue, vehicles, speed ratio, mean waiting) as a 4 x L float32 array, then per agent its
+        columns, row by row, and its tail."""
+        if not self._calls_own(DefaultObservation):
+            return super().observe_batch(batch, agents)
+        lanes = batch.lanes
+        vehicles = np.asarray(lanes["vehicles"], dtype=np.float32)
+        rows = np.stack([
+            np.asarray(lanes["queue"], dtype=np.float32), vehicles,
+            np.asarray(np.clip(lanes["speed"] / batch.layout.lane_speed_mps, 0.0,
+                               MAX_SPEED_RATIO), dtype=np.float32),
+            np.asarray(lanes["waiting"] / np.maximum(lanes["vehicles"], 1.0), dtype=np.float32),
+        ])
+        slices = batch.layout.slices
+        return {a: np.concatenate([rows[:, slices[a]], batch.tail(a)], axis=None)
+                for a in agents}
+
 
 class QueueObservation(ObservationFunction):
     """Queue per lane; last greens / C; time fraction."""
@@ -138,6 +245,13 @@ class QueueObservation(ObservationFunction):
 
     def __call__(self, reading: Reading, spec: AgentSpec) -> np.ndarray:
         return np.concatenate([np.asarray(reading.queue, np.float32), *_tail(reading)])
+
+    def observe_batch(self, batch: ReadingBatch, agents: Sequence[str]) -> dict[str, np.ndarray]:
+        """:meth:`__call__` for every agent: its slice of the queues and its tail."""
+        if not self._calls_own(QueueObservation):
+            return super().observe_batch(batch, agents)
+        queue, slices = np.asarray(batch.lanes["queue"], np.float32), batch.layout.slices
+        return {a: np.concatenate([queue[slices[a]], batch.tail(a)]) for a in agents}
 
 
 def phase_pressures(reading: Reading, spec: AgentSpec) -> np.ndarray:

@@ -22,6 +22,10 @@ the observation function, so the env asks one object for an agent's observation:
 
 Per episode, :meth:`Sensors.reset` draws the outages from the reset (SUMO) seed and forgets the
 remembered readings.
+
+The env asks for all agents at once (:meth:`Sensors.observe_batch`): while every camera is up the
+observation function computes them together (:meth:`ObservationFunction.observe_batch`); an
+instant with an agent down is observed agent by agent (:meth:`Sensors.observe`), as always.
 """
 
 from __future__ import annotations
@@ -33,7 +37,7 @@ import numpy as np
 from gymnasium import spaces
 
 from tsc_env.faults import FaultModel, FaultStream
-from tsc_env.observations import AgentSpec, ObservationFunction, Reading
+from tsc_env.observations import AgentSpec, ObservationFunction, Reading, ReadingBatch
 
 FAULT_FILLS = ("zeros", "last")
 """What a missing observation's camera data holds (the env's ``fault_fill`` argument)."""
@@ -171,3 +175,25 @@ class Sensors:
         if self._missing_flag:
             obs = np.append(np.asarray(obs, np.float32), np.float32(missing))
         return obs, missing
+
+    def observe_batch(self, batch: ReadingBatch, agents: Sequence[str], cycle_index: int,
+                      time_s: float, *,
+                      remember: bool = True) -> dict[str, tuple[np.ndarray, bool]]:
+        """:meth:`observe` for each of ``agents`` (in that order) from their true readings in
+        ``batch``: the same observations and missing flags.
+
+        With every camera up, the observation function computes all of them in one go
+        (:meth:`ObservationFunction.observe_batch`; valid readings are remembered as in
+        :meth:`observe`); otherwise each agent is observed on its own."""
+        specs = batch.layout.specs
+        if any(self.is_missing(a, cycle_index, time_s) for a in agents):
+            return {a: self.observe(specs[a], batch.reading(a), cycle_index, time_s,
+                                    remember=remember) for a in agents}
+        if remember and self._stream is not None:
+            for a in agents:
+                self._last_valid[a] = _camera_copy(batch.reading(a))
+        observed = self._observation_fn.observe_batch(batch, agents)
+        if self._missing_flag:
+            return {a: (np.append(np.asarray(observed[a], np.float32), np.float32(False)), False)
+                    for a in agents}
+        return {a: (observed[a], False) for a in agents}
