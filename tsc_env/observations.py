@@ -31,6 +31,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from gymnasium import spaces
@@ -155,12 +156,17 @@ class ReadingBatch:
                        self.time_fraction,
                        out_vehicles=None if out is None else out[self.layout.out_slices[agent]])
 
-    def tail(self, agent: str) -> np.ndarray:
+    def tail(self, agent: str) -> list[np.ndarray]:
         """The agent's last greens / C and the time fraction (float32), the end of the named
-        observations (:func:`_tail`)."""
+        observations: what :func:`_tail` gives for its reading."""
         greens = (np.asarray(self.last_greens_s[agent], dtype=np.float32)
                   / np.float32(self.cycle_s[agent]))
-        return np.append(greens, np.float32(self.time_fraction))
+        return [greens, self._time_fraction_f32]
+
+    @cached_property
+    def _time_fraction_f32(self) -> np.ndarray:
+        """``[time_fraction]`` as float32, made once for all agents."""
+        return np.asarray([self.time_fraction], dtype=np.float32)
 
 
 class ObservationFunction:
@@ -229,7 +235,7 @@ class DefaultObservation(ObservationFunction):
             np.asarray(lanes["waiting"] / np.maximum(lanes["vehicles"], 1.0), dtype=np.float32),
         ])
         slices = batch.layout.slices
-        return {a: np.concatenate([rows[:, slices[a]], batch.tail(a)], axis=None)
+        return {a: np.concatenate([rows[:, slices[a]], *batch.tail(a)], axis=None)
                 for a in agents}
 
 
@@ -251,7 +257,7 @@ class QueueObservation(ObservationFunction):
         if not self._calls_own(QueueObservation):
             return super().observe_batch(batch, agents)
         queue, slices = np.asarray(batch.lanes["queue"], np.float32), batch.layout.slices
-        return {a: np.concatenate([queue[slices[a]], batch.tail(a)]) for a in agents}
+        return {a: np.concatenate([queue[slices[a]], *batch.tail(a)]) for a in agents}
 
 
 def phase_pressures(reading: Reading, spec: AgentSpec) -> np.ndarray:

@@ -308,6 +308,8 @@ def _check_keys(data: Mapping, keys: Sequence[str], where: str,
 
 def _is_whole(value: object) -> bool:
     """An int, or a finite float without fraction (never a bool; any size, no overflow)."""
+    if type(value) is int:  # the common case, first (a bool's type is bool)
+        return True
     if isinstance(value, (bool, np.bool_)):
         return False
     if isinstance(value, (int, np.integer)):
