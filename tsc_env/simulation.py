@@ -28,7 +28,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -194,6 +194,9 @@ class Simulation:
     _phases: dict[tuple[int, str], object] = field(default_factory=dict, init=False, repr=False)
     """The run's ``trafficlight.Phase`` objects by (duration, state), built once each: every
     installed program repeats the net's transitions and a few green durations."""
+    _make_logic: Callable | None = field(default=None, init=False, repr=False)
+    """The run's ``trafficlight.Logic`` maker (:func:`_logic_function`), made at the first
+    install."""
     _now: int | None = field(default=None, init=False, repr=False)
     """Simulation time tracked on the Python side (error messages after SUMO died)."""
     failure: str | None = field(default=None, init=False)
@@ -244,6 +247,7 @@ class Simulation:
         self.backend = backend
         self._program_flip = {}
         self._phases = {}
+        self._make_logic = None
         self._now = int(cfg.begin_s)
         self.failure = None
         return self
@@ -389,7 +393,9 @@ class Simulation:
         tl = self.conn.trafficlight
         flip = self._program_flip.get(program.tls_id, 0)
         self._program_flip[program.tls_id] = 1 - flip
-        logic = tl.Logic(f"tsc-{flip}", 0, 0, [self._phase(tl, p) for p in program.phases])
+        if self._make_logic is None:
+            self._make_logic = _logic_function(self.conn)
+        logic = self._make_logic(f"tsc-{flip}", [self._phase(tl, p) for p in program.phases])
         try:
             tl.setProgramLogic(program.tls_id, logic)
             tl.setProgram(program.tls_id, logic.programID)
@@ -469,6 +475,25 @@ def _getter(conn, domain: str, name: str):
 def _edge_getter(conn, variable: int):
     """The per-edge getter of subscription variable ``variable`` (:data:`EDGE_GETTERS`)."""
     return _getter(conn, "edge", EDGE_GETTERS[variable])
+
+
+def _logic_function(conn) -> Callable:
+    """``make(program_id, phases)``: a static ``trafficlight.Logic`` (type 0, current phase 0)
+    with ``phases``. With libsumo the Logic is made empty and handed the phases by SWIG's own
+    setter, ``libsumo._libsumo.TraCILogic_phases_set``, where that module has it: libsumo's Python
+    wrapper of the constructor would rebuild every phase from its six attributes (50 against 270
+    us for a 16-phase program, measured on the project's VM). Otherwise the plain constructor."""
+    tl = conn.trafficlight
+    set_phases = getattr(getattr(conn, "_libsumo", None), "TraCILogic_phases_set", None)
+    if not callable(set_phases):
+        return lambda program_id, phases: tl.Logic(program_id, 0, 0, phases)
+
+    def make(program_id: str, phases: list) -> object:
+        logic = tl.Logic(program_id, 0, 0, [])
+        set_phases(logic, phases)
+        return logic
+
+    return make
 
 
 def _step_function(conn):
