@@ -108,6 +108,34 @@ class LaneLayout:
     out_slices: Mapping[str, slice]
     lane_speed_mps: np.ndarray
 
+    @cached_property
+    def n_lanes(self) -> int:
+        """Incoming lanes of all agents together."""
+        return int(self.lane_speed_mps.size)
+
+    @cached_property
+    def n_greens(self) -> int:
+        """Greens of all agents together."""
+        return sum(s.n_greens for s in self.specs.values())
+
+    @cached_property
+    def _gather_indices(self) -> dict[int, dict[str, np.ndarray]]:
+        """:meth:`gather_index` by number of rows, filled on first use."""
+        return {}
+
+    def gather_index(self, rows: int) -> dict[str, np.ndarray]:
+        """Per agent, where its named observation lies in :meth:`ReadingBatch.gather`'s table
+        of ``rows`` per-lane rows: its lanes in each row (row by row), its greens, the time
+        fraction. Made once per ``rows``."""
+        if rows not in self._gather_indices:
+            greens = _slices({a: s.n_greens for a, s in self.specs.items()})
+            lanes_end = rows * self.n_lanes
+            self._gather_indices[rows] = {a: np.concatenate([
+                *(np.arange(s.start, s.stop) + r * self.n_lanes for r in range(rows)),
+                lanes_end + np.arange(greens[a].start, greens[a].stop),
+                [lanes_end + self.n_greens]]) for a, s in self.slices.items()}
+        return self._gather_indices[rows]
+
     @classmethod
     def of(cls, specs: Mapping[str, AgentSpec]) -> LaneLayout:
         """The layout of ``specs``' lanes, in the mapping's agent order."""
@@ -156,17 +184,24 @@ class ReadingBatch:
                        self.time_fraction,
                        out_vehicles=None if out is None else out[self.layout.out_slices[agent]])
 
-    def tail(self, agent: str) -> list[np.ndarray]:
-        """The agent's last greens / C and the time fraction (float32), the end of the named
-        observations: what :func:`_tail` gives for its reading."""
-        greens = (np.asarray(self.last_greens_s[agent], dtype=np.float32)
-                  / np.float32(self.cycle_s[agent]))
-        return [greens, self._time_fraction_f32]
+    def gather(self, rows: Sequence[np.ndarray], agents: Sequence[str]) -> dict[str, np.ndarray]:
+        """Per agent of ``agents``: its slice of each per-lane row (row by row), its last greens
+        / C and the time fraction, as float32; for ``rows`` (queue, ...) what the named
+        observations concatenate per agent, the same values.
 
-    @cached_property
-    def _time_fraction_f32(self) -> np.ndarray:
-        """``[time_fraction]`` as float32, made once for all agents."""
-        return np.asarray([self.time_fraction], dtype=np.float32)
+        One float32 table holds the rows, every agent's greens / C and the time fraction; each
+        agent's vector is one fancy index into it (:meth:`LaneLayout.gather_index`)."""
+        specs = self.layout.specs
+        greens = np.concatenate([np.asarray(self.last_greens_s[a], dtype=np.float32)
+                                 for a in specs])
+        if greens.size != self.layout.n_greens:
+            raise ValueError(f"last greens of {greens.size} greens for agents with "
+                             f"{self.layout.n_greens}")
+        cycles = np.repeat(np.asarray([self.cycle_s[a] for a in specs], dtype=np.float32),
+                           [s.n_greens for s in specs.values()])
+        table = np.concatenate([*rows, greens / cycles, [self.time_fraction]], dtype=np.float32)
+        index = self.layout.gather_index(len(rows))
+        return {a: table[index[a]] for a in agents}
 
 
 class ObservationFunction:
@@ -222,21 +257,14 @@ class DefaultObservation(ObservationFunction):
 
     def observe_batch(self, batch: ReadingBatch, agents: Sequence[str]) -> dict[str, np.ndarray]:
         """:meth:`__call__` for every agent from one pass over all lanes: the per-lane rows
-        (queue, vehicles, speed ratio, mean waiting) as a 4 x L float32 array, then per agent its
-        columns, row by row, and its tail."""
+        (queue, vehicles, speed ratio, mean waiting), then per agent its lanes of each row and
+        its tail (:meth:`ReadingBatch.gather`)."""
         if not self._calls_own(DefaultObservation):
             return super().observe_batch(batch, agents)
         lanes = batch.lanes
-        vehicles = np.asarray(lanes["vehicles"], dtype=np.float32)
-        rows = np.stack([
-            np.asarray(lanes["queue"], dtype=np.float32), vehicles,
-            np.asarray(np.clip(lanes["speed"] / batch.layout.lane_speed_mps, 0.0,
-                               MAX_SPEED_RATIO), dtype=np.float32),
-            np.asarray(lanes["waiting"] / np.maximum(lanes["vehicles"], 1.0), dtype=np.float32),
-        ])
-        slices = batch.layout.slices
-        return {a: np.concatenate([rows[:, slices[a]], *batch.tail(a)], axis=None)
-                for a in agents}
+        speed = np.clip(lanes["speed"] / batch.layout.lane_speed_mps, 0.0, MAX_SPEED_RATIO)
+        mean_wait = lanes["waiting"] / np.maximum(lanes["vehicles"], 1.0)
+        return batch.gather([lanes["queue"], lanes["vehicles"], speed, mean_wait], agents)
 
 
 class QueueObservation(ObservationFunction):
@@ -256,8 +284,7 @@ class QueueObservation(ObservationFunction):
         """:meth:`__call__` for every agent: its slice of the queues and its tail."""
         if not self._calls_own(QueueObservation):
             return super().observe_batch(batch, agents)
-        queue, slices = np.asarray(batch.lanes["queue"], np.float32), batch.layout.slices
-        return {a: np.concatenate([queue[slices[a]], *batch.tail(a)]) for a in agents}
+        return batch.gather([batch.lanes["queue"]], agents)
 
 
 def phase_pressures(reading: Reading, spec: AgentSpec) -> np.ndarray:
