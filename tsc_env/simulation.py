@@ -404,9 +404,9 @@ class Simulation:
             self._fail(exc, f"installing the plan of intersection {program.tls_id!r}")
 
     def _phase(self, tl, phase: Phase):
-        """The ``tl.Phase`` of ``phase`` (seconds, state), from this run's cache: a Logic only
-        reads its phases (libsumo's copies them, traci's sends them), so one object serves every
-        program that has that phase."""
+        """The ``tl.Phase`` of ``phase`` (seconds, state), from this run's cache: nothing changes
+        a Logic's phases (``setProgramLogic`` copies them into SUMO's program), so one object
+        serves every program that has that phase."""
         key = (phase.duration_s, phase.state)
         made = self._phases.get(key)
         if made is None:

@@ -13,14 +13,13 @@ never exist. Durations are integer seconds because SUMO runs with ``--step-lengt
 
 from __future__ import annotations
 
-import functools
 import itertools
 import json
 import math
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from functools import cached_property
+from functools import cached_property, lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -289,7 +288,7 @@ _DERIVED = frozenset({"greens_s", "lost_time_s", "cycle_s", "phase_ends_s"})
 """The cached properties of :class:`IntersectionProgram` (kept out of its pickles)."""
 
 
-@functools.lru_cache(maxsize=4096)
+@lru_cache(maxsize=4096)
 def _is_signal_state(state: str) -> bool:
     """A non-empty string of SUMO signal characters (cached: every program rebuilt each step
     repeats the net's few state strings)."""

@@ -1,7 +1,9 @@
 """Projection math of a plan: the capped simplex of one intersection's greens for a cycle.
 
-Pure numpy, no plan objects: :meth:`~tsc_env.plan.IntersectionProgram.project` calls
+Arrays in, arrays out, no plan objects: :meth:`~tsc_env.plan.IntersectionProgram.project` calls
 :func:`project_whole_seconds` with its bounds, and NES's perturbation repair uses these directly.
+The shift of the projection is exact (:func:`_shift`, no iteration), computed in plain Python
+floats: one intersection has a handful of greens, and numpy's per-call cost would dominate.
 """
 
 from __future__ import annotations
@@ -46,13 +48,12 @@ def project_whole_seconds(x: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     rounding decision is that close: a value at the edge of a whole second, or remainders tied at
     the cut of the largest-remainder step (integer and half-second requests do it: ``(30, 31, 32,
     33)`` onto a sum of 124 needs ``tau = 0.5`` and ties four remainders, and the bisection's last
-    bits chose which two get the second). Such requests are rounded from the bisection's result;
-    every other one from the exact projection, in plain Python floats (a handful of greens: numpy's
-    per-call cost would dominate). Either way every executed green is what it was before the exact
-    projection.
+    bits chose which two get the second). Such requests are rounded from the bisection's result,
+    every other one from the exact projection; either way every executed green is what it was
+    before the exact projection.
     """
     _check_total(lo, hi, total)
-    values = [float(v) for v in np.asarray(x, dtype=float).reshape(-1)]
+    values = np.asarray(x, dtype=float).reshape(-1).tolist()
     if values and all(map(math.isfinite, values)):
         low, high = lo.tolist(), hi.tolist()
         xc = _centred_values(values)
