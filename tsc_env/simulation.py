@@ -28,14 +28,14 @@ import shutil
 import subprocess
 import sys
 import tempfile
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import traci.constants as tc
 
-from tsc_env.plan import IntersectionProgram
+from tsc_env.plan import IntersectionProgram, Phase
 
 _LIVE_LIBSUMO: Simulation | None = None
 """The libsumo simulation that is open in this process, if any."""
@@ -191,6 +191,12 @@ class Simulation:
     config: SimulationConfig
     _conn: object = field(default=None, init=False, repr=False)
     _program_flip: dict[str, int] = field(default_factory=dict, init=False, repr=False)
+    _phases: dict[tuple[int, str], object] = field(default_factory=dict, init=False, repr=False)
+    """The run's ``trafficlight.Phase`` objects by (duration, state), built once each: every
+    installed program repeats the net's transitions and a few green durations."""
+    _make_logic: Callable | None = field(default=None, init=False, repr=False)
+    """The run's ``trafficlight.Logic`` maker (:func:`_logic_function`), made at the first
+    install."""
     _now: int | None = field(default=None, init=False, repr=False)
     """Simulation time tracked on the Python side (error messages after SUMO died)."""
     failure: str | None = field(default=None, init=False)
@@ -240,6 +246,8 @@ class Simulation:
             self._conn = traci.getConnection(label)
         self.backend = backend
         self._program_flip = {}
+        self._phases = {}
+        self._make_logic = None
         self._now = int(cfg.begin_s)
         self.failure = None
         return self
@@ -385,14 +393,25 @@ class Simulation:
         tl = self.conn.trafficlight
         flip = self._program_flip.get(program.tls_id, 0)
         self._program_flip[program.tls_id] = 1 - flip
-        phases = [tl.Phase(float(p.duration_s), p.state) for p in program.phases]
-        logic = tl.Logic(f"tsc-{flip}", 0, 0, phases)
+        if self._make_logic is None:
+            self._make_logic = _logic_function(self.conn)
+        logic = self._make_logic(f"tsc-{flip}", [self._phase(tl, p) for p in program.phases])
         try:
             tl.setProgramLogic(program.tls_id, logic)
             tl.setProgram(program.tls_id, logic.programID)
             tl.setPhase(program.tls_id, 0)
         except Exception as exc:
             self._fail(exc, f"installing the plan of intersection {program.tls_id!r}")
+
+    def _phase(self, tl, phase: Phase):
+        """The ``tl.Phase`` of ``phase`` (seconds, state), from this run's cache: nothing changes
+        a Logic's phases (``setProgramLogic`` copies them into SUMO's program), so one object
+        serves every program that has that phase."""
+        key = (phase.duration_s, phase.state)
+        made = self._phases.get(key)
+        if made is None:
+            made = self._phases[key] = tl.Phase(float(phase.duration_s), phase.state)
+        return made
 
     def signal_state(self, tls_id: str) -> str:
         return self.conn.trafficlight.getRedYellowGreenState(tls_id)
@@ -456,6 +475,25 @@ def _getter(conn, domain: str, name: str):
 def _edge_getter(conn, variable: int):
     """The per-edge getter of subscription variable ``variable`` (:data:`EDGE_GETTERS`)."""
     return _getter(conn, "edge", EDGE_GETTERS[variable])
+
+
+def _logic_function(conn) -> Callable:
+    """``make(program_id, phases)``: a static ``trafficlight.Logic`` (type 0, current phase 0)
+    with ``phases``. With libsumo the Logic is made empty and handed the phases by SWIG's own
+    setter, ``libsumo._libsumo.TraCILogic_phases_set``, where that module has it: libsumo's Python
+    wrapper of the constructor would rebuild every phase from its six attributes (50 against 270
+    us for a 16-phase program, measured on the project's VM). Otherwise the plain constructor."""
+    tl = conn.trafficlight
+    set_phases = getattr(getattr(conn, "_libsumo", None), "TraCILogic_phases_set", None)
+    if not callable(set_phases):
+        return lambda program_id, phases: tl.Logic(program_id, 0, 0, phases)
+
+    def make(program_id: str, phases: list) -> object:
+        logic = tl.Logic(program_id, 0, 0, [])
+        set_phases(logic, phases)
+        return logic
+
+    return make
 
 
 def _step_function(conn):
