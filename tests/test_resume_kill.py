@@ -313,6 +313,7 @@ def test_training_killed_after_its_last_checkpoint_keeps_the_whole_curve(tiny, t
 def test_csv_log_is_rewritten_to_the_checkpointed_generations(tmp_path):
     """Killed between a generation's checkpoint and its log row, or between the row and the
     checkpoint, the resumed run's CSV log neither misses nor repeats a generation."""
+    from tsc_algos.nes import NESConfig
     from tsc_algos.nes.run import _scalars, _sync_csv_log
 
     history = [{"generation": g, "queries": 4 * (g + 1), "mean_waiting_time_s": 30.0 - g,
@@ -322,11 +323,15 @@ def test_csv_log_is_rewritten_to_the_checkpointed_generations(tmp_path):
     d.mkdir(parents=True)
     (d / "queries.csv").write_text("0,4.0\n")                      # row of generation 1 lost
     (d / "grad_norm.csv").write_text("0,0.0\n1,0.25\n2,0.5\n")     # generation 2 not saved
-    _sync_csv_log(d, history, "waiting_time_s")
-    for key in _scalars("waiting_time_s"):
+    config = NESConfig()
+    _sync_csv_log(d, history, config)
+    for key in _scalars(config):
         rows = (d / f"{key}.csv").read_text().splitlines()
         assert rows == [f"{r['generation']},{float(r[key])}" for r in history], key
-    _sync_csv_log(tmp_path / "fresh", [], "waiting_time_s")  # a fresh run writes nothing
+    # CMA-ES logs its step size where NES logs its gradient norm
+    assert "step_size" in _scalars(NESConfig(method="cmaes"))
+    assert "grad_norm" not in _scalars(NESConfig(method="cmaes"))
+    _sync_csv_log(tmp_path / "fresh", [], config)  # a fresh run writes nothing
     assert not (tmp_path / "fresh").exists()
 
 
