@@ -30,7 +30,6 @@ each replayed ``ask()`` gives back the recorded vectors, and goes on bit for bit
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Callable
 from dataclasses import asdict
@@ -40,9 +39,15 @@ import numpy as np
 
 from tsc_algos.nes.evaluators import Evaluator
 from tsc_algos.nes.perturbation import PlanGeometry, integer_members
-from tsc_algos.nes.trainer import NESConfig, NESState, checked_resume_config, jsonable
+from tsc_algos.nes.trainer import (
+    NESConfig,
+    NESState,
+    checked_resume_config,
+    evaluate_generation,
+    finish_generation,
+    write_checkpoint,
+)
 from tsc_env.plan import SignalPlan
-from tsc_env.util import atomic_write_text
 
 
 class CMAESTrainer:
@@ -144,9 +149,7 @@ class CMAESTrainer:
     def _checkpoint(self) -> None:
         if self.checkpoint_path is None:
             return
-        atomic_write_text(self.checkpoint_path, json.dumps(
-            {"config": jsonable(asdict(self.config)), "state": asdict(self.state),
-             "base_plan": self.base_plan.to_dict()["intersections"]}))
+        write_checkpoint(self.checkpoint_path, self.config, asdict(self.state), self.base_plan)
 
     # -- the loop ----------------------------------------------------------------------------
     @property
@@ -158,12 +161,8 @@ class CMAESTrainer:
         xs = self._ask()
         plans = [self.plan(x) for x in xs]
         sim_seed = cfg.generation_seed(gen)
-        record = [(f"g{gen:04d}-m{i:02d}", gen * 1000 + i) for i in range(len(plans))] \
-            if self.record else None
-        runs = self.evaluator.evaluate(plans, sim_seed, record)
-        if len(runs) != len(plans):
-            raise RuntimeError(f"generation {gen}: {len(runs)} results for {len(plans)} queries")
-        metric = np.array([getattr(r.metrics, cfg.fitness) for r in runs])
+        metric = evaluate_generation(self.evaluator, plans, gen, sim_seed, cfg.fitness,
+                                     self.record)
         self.es.tell(xs, metric.tolist())
         self.state.generation += 1
         self.state.queries += len(plans)
@@ -181,11 +180,7 @@ class CMAESTrainer:
                          "offsets_s": [p[t].offset_s for t in self.offset_ids],
                          cfg.fitness: float(v)} for p, v in zip(plans, metric)],
         }
-        self.state.history.append(row)
-        self._checkpoint()
-        if self.on_generation:
-            self.on_generation(row)
-        return row
+        return finish_generation(self, row)
 
     def run(self) -> SignalPlan:
         """Generations until the budget is spent (resuming where a checkpoint left off)."""

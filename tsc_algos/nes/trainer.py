@@ -182,9 +182,7 @@ class NESTrainer:
             return
         st = asdict(self.state)
         st["optimizer_state"] = _optimizer_to_json(self.optimizer.state_dict())
-        atomic_write_text(self.checkpoint_path, json.dumps(
-            {"config": jsonable(asdict(self.config)), "state": st,
-             "base_plan": self.base_plan.to_dict()["intersections"]}))
+        write_checkpoint(self.checkpoint_path, self.config, st, self.base_plan)
 
     # -- the loop ----------------------------------------------------------------------------
     @property
@@ -203,12 +201,8 @@ class NESTrainer:
         members = integer_members(self.geometry, self.sampler.population(theta, cfg.pairs, rng))
         plans = [self.base_plan.with_vector(x) for x in members]
         sim_seed = cfg.generation_seed(gen)
-        record = [(f"g{gen:04d}-m{i:02d}", gen * 1000 + i) for i in range(len(plans))] \
-            if self.record else None
-        runs = self.evaluator.evaluate(plans, sim_seed, record)
-        if len(runs) != len(plans):
-            raise RuntimeError(f"generation {gen}: {len(runs)} results for {len(plans)} queries")
-        metric = np.array([getattr(r.metrics, cfg.fitness) for r in runs])
+        metric = evaluate_generation(self.evaluator, plans, gen, sim_seed, cfg.fitness,
+                                     self.record)
         shaped = centered_ranks(torch.as_tensor(-metric))
         batch = TensorDict({"perturbation": torch.as_tensor(members - theta),
                             "shaped_fitness": shaped}, batch_size=[len(plans)])
@@ -230,11 +224,7 @@ class NESTrainer:
             "members": [{"greens": m.tolist(), "cycle_s": float(self.geometry.cycles(m)[0]),
                          cfg.fitness: float(v)} for m, v in zip(members, metric)],
         }
-        self.state.history.append(row)
-        self._checkpoint()
-        if self.on_generation:
-            self.on_generation(row)
-        return row
+        return finish_generation(self, row)
 
     def run(self) -> SignalPlan:
         """Generations until the budget is spent (resuming where a checkpoint left off)."""
@@ -246,6 +236,36 @@ class NESTrainer:
 
 def jsonable(obj):
     return json.loads(json.dumps(obj))
+
+
+def evaluate_generation(evaluator: Evaluator, plans: list[SignalPlan], generation: int,
+                        sim_seed: int, fitness: str, record: bool) -> np.ndarray:
+    """The ``fitness`` metric of every plan of a generation, all on SUMO seed ``sim_seed``; with
+    ``record`` each query is written to the dataset as chunk ``g<gen>-m<i>``, episode
+    ``gen * 1000 + i`` (both searches record the same way)."""
+    ids = ([(f"g{generation:04d}-m{i:02d}", generation * 1000 + i) for i in range(len(plans))]
+           if record else None)
+    runs = evaluator.evaluate(plans, sim_seed, ids)
+    if len(runs) != len(plans):
+        raise RuntimeError(f"generation {generation}: {len(runs)} results for {len(plans)} "
+                           "queries")
+    return np.array([getattr(r.metrics, fitness) for r in runs])
+
+
+def finish_generation(search: NESTrainer, row: dict) -> dict:
+    """Keep a generation's row in the search's history, checkpoint, tell the caller
+    (``on_generation``); NES and CMA-ES end every generation so."""
+    search.state.history.append(row)
+    search._checkpoint()
+    if search.on_generation:
+        search.on_generation(row)
+    return row
+
+
+def write_checkpoint(path: Path, config: NESConfig, state: dict, base_plan: SignalPlan) -> None:
+    """A plan search's checkpoint (what :func:`checked_resume_config` reads), atomically."""
+    atomic_write_text(path, json.dumps({"config": jsonable(asdict(config)), "state": state,
+                                        "base_plan": base_plan.to_dict()["intersections"]}))
 
 
 def checked_resume_config(path: Path, config: NESConfig, base_plan: SignalPlan,
