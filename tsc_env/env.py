@@ -630,6 +630,12 @@ class CycleSignalEnv(ParallelEnv):
         return self.scenario.begin_s + min(p.offset_s for p in self.base_plan)
 
     @property
+    def decision_times_s(self) -> list[int]:
+        """Simulation times of the episode's decisions (``reset``'s observation and each step's
+        start): ``first_decision_s + m T`` for ``m < n_cycles``."""
+        return [self.first_decision_s + m * self.decision_s for m in range(self.n_cycles)]
+
+    @property
     def n_cycles(self) -> int:
         """Steps per episode: whole decision intervals (shared mode: cycles) from the first
         decision to the window's end."""

@@ -37,10 +37,12 @@ from typing import Any
 import numpy as np
 
 from tsc_env.controllers import Controller, FixedTimePolicy, get_controller
+from tsc_env.controllers.policies import ScheduledPlanPolicy, schedule_env_kwargs
 from tsc_env.controllers.registry import install_registrations, registrations
 from tsc_env.env import CycleSignalEnv
 from tsc_env.metrics import EpisodeMetrics
 from tsc_env.plan import SignalPlan
+from tsc_env.plan.schedule import PlanSchedule
 from tsc_env.scenarios import Scenario, get_scenario
 
 Policy = Callable[[Mapping[str, np.ndarray]], Mapping[str, Any]]
@@ -152,12 +154,24 @@ def run_controller(scenario: str | Scenario, controller: str | Controller, seed:
         env.close()
 
 
-def run_plan(scenario: str | Scenario, plan: SignalPlan | None, seed: int,
+def run_plan(scenario: str | Scenario, plan: SignalPlan | PlanSchedule | None, seed: int,
              **env_kwargs) -> EpisodeResult:
-    """One episode with ``plan`` (default: the scenario's current plan) as a constant action."""
-    env = CycleSignalEnv(scenario, plan=plan, **env_kwargs)
+    """One episode with ``plan`` (default: the scenario's current plan) as a constant action,
+    or with a time-of-day :class:`~tsc_env.plan.schedule.PlanSchedule` as a fixed-time
+    controller (:class:`~tsc_env.controllers.policies.ScheduledPlanPolicy`, own cycles)."""
+    if isinstance(plan, PlanSchedule):
+        fixed = schedule_env_kwargs(plan)
+        clash = sorted(set(fixed) & set(env_kwargs))
+        if clash:
+            raise ValueError(f"a schedule sets the env arguments {clash} itself; got "
+                             f"{ {k: env_kwargs[k] for k in clash} }")
+        env = CycleSignalEnv(scenario, **fixed, **env_kwargs)
+        policy = ScheduledPlanPolicy(plan, env)
+    else:
+        env = CycleSignalEnv(scenario, plan=plan, **env_kwargs)
+        policy = FixedTimePolicy(env.base_plan)
     try:
-        return run_episode(env, FixedTimePolicy(env.base_plan), seed)
+        return run_episode(env, policy, seed)
     finally:
         env.close()
 

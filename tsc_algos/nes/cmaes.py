@@ -20,6 +20,11 @@ generation:
 
 The result is the distribution mean (``xfavorite``) made executable the same way.
 
+**Time-of-day plans** (``periods`` > 1): the vector holds one set of greens per period (the
+episode window cut into equal periods), searched jointly within the same budget; a member is
+a :class:`~tsc_env.plan.schedule.PlanSchedule`, run by the env as a fixed-time controller and
+exported with one ``<WAUT>`` per intersection. Its queries are not recorded.
+
 **Resuming without pickles.** pycma samples from NumPy's global generator. The search keeps its
 own copy of that generator's state (seeded once, as pycma seeds it) and swaps it in only around
 ``ask()``, so other code using ``np.random`` neither disturbs the search nor is disturbed by it.
@@ -48,6 +53,7 @@ from tsc_algos.nes.trainer import (
     write_checkpoint,
 )
 from tsc_env.plan import SignalPlan
+from tsc_env.plan.schedule import Period, PlanSchedule
 
 
 class CMAESTrainer:
@@ -60,7 +66,7 @@ class CMAESTrainer:
     def __init__(self, base_plan: SignalPlan, evaluator: Evaluator, config: NESConfig,
                  out_dir: str | os.PathLike | None = None,
                  on_generation: Callable[[dict], None] | None = None,
-                 record: bool = False):
+                 record: bool = False, window_s: tuple[int, int] | None = None):
         import cma
 
         if config.method != "cmaes":
@@ -76,13 +82,26 @@ class CMAESTrainer:
         self.shared = (config.cycle == "shared" or
                        (config.cycle == "auto" and base_plan.shared_cycle_s is not None))
         self.offset_ids = list(base_plan.tls_ids[1:]) if config.offsets else []
-        x0 = np.concatenate([base_plan.to_vector(),
+        self.period_starts_s: tuple[int, ...] = ()
+        if config.periods > 1:
+            if window_s is None:
+                raise ValueError(f"periods={config.periods}: the search needs the episode "
+                                 "window to cut into periods (window_s=(begin, end))")
+            if record:
+                raise ValueError(f"periods={config.periods}: a schedule's queries cannot be "
+                                 "recorded (the offline dataset holds one plan per episode)")
+            self.period_starts_s = PlanSchedule.equal_periods(base_plan, *window_s,
+                                                              config.periods).starts_s
+        n_periods = config.periods
+        self.n_search_greens = n_periods * self.n_greens
+        x0 = np.concatenate([np.tile(base_plan.to_vector(), n_periods),
                              [float(base_plan[t].offset_s) for t in self.offset_ids]])
         sigma0 = 2.0 * config.sigma
         stds = np.ones(x0.size)
-        stds[self.n_greens:] = config.offset_sigma_s / sigma0
-        bounds = [self.geometry.lower.tolist() + [None] * len(self.offset_ids),
-                  self.geometry.upper.tolist() + [None] * len(self.offset_ids)]
+        stds[self.n_search_greens:] = config.offset_sigma_s / sigma0
+        free = [None] * len(self.offset_ids)
+        bounds = [np.tile(self.geometry.lower, n_periods).tolist() + free,
+                  np.tile(self.geometry.upper, n_periods).tolist() + free]
         outer = np.random.get_state()
         try:  # pycma seeds NumPy's global generator: keep that state as the search's own
             self.es = cma.CMAEvolutionStrategy(x0, sigma0, {
@@ -110,19 +129,27 @@ class CMAESTrainer:
         return xs
 
     # -- vectors to plans --------------------------------------------------------------------
-    def plan(self, x: np.ndarray | None = None) -> SignalPlan:
-        """A search vector (default: the distribution mean) as the plan SUMO runs."""
+    def plan(self, x: np.ndarray | None = None) -> SignalPlan | PlanSchedule:
+        """A search vector (default: the distribution mean) as the plan SUMO runs; with
+        ``periods`` > 1 the time-of-day schedule (every period's plan made executable alike,
+        the offsets those of the first period, which a schedule runs with)."""
         x = np.asarray(self.es.result.xfavorite if x is None else x, float)
+        n = self.n_greens
+        plans = [self._one_plan(x[k:k + n], x[self.n_search_greens:])
+                 for k in range(0, self.n_search_greens, n)]
+        if not self.period_starts_s:
+            return plans[0]
+        return PlanSchedule(tuple(Period(s, p) for s, p in zip(self.period_starts_s, plans)))
+
+    def _one_plan(self, x_greens: np.ndarray, x_offsets: np.ndarray) -> SignalPlan:
         if self.shared:
-            greens = integer_members(self.geometry,
-                                     [self.geometry.feasible_point(x[:self.n_greens])])[0]
+            greens = integer_members(self.geometry, [self.geometry.feasible_point(x_greens)])[0]
         else:  # each intersection its own cycle: every green within its bounds, whole seconds
-            greens = np.clip(np.rint(x[:self.n_greens]), self.geometry.lower,
-                             self.geometry.upper)
+            greens = np.clip(np.rint(x_greens), self.geometry.lower, self.geometry.upper)
         plan = self.base_plan.with_vector(greens)
         if self.offset_ids:
             plan = plan.with_offsets({t: int(np.rint(o)) for t, o in
-                                      zip(self.offset_ids, x[self.n_greens:])})
+                                      zip(self.offset_ids, x_offsets)})
         return plan
 
     # -- checkpointing -----------------------------------------------------------------------
@@ -171,13 +198,13 @@ class CMAESTrainer:
         row = {
             "generation": gen, "queries": self.state.queries, "sumo_seed": sim_seed,
             f"mean_{cfg.fitness}": float(metric.mean()), f"best_{cfg.fitness}": float(metric.min()),
-            "theta_cycle_s": float(np.mean([p.cycle_s for p in self.plan(mean)])),
+            "theta_cycle_s": float(np.mean(_cycles(self.plan(mean)))),
             "step_size": float(self.es.sigma),
             "asked": [x.tolist() for x in xs],
             "members": [{"greens": p.to_vector().tolist(),
-                         "cycle_s": float(np.mean([q.cycle_s for q in p])),
-                         "cycles_s": [q.cycle_s for q in p],
-                         "offsets_s": [p[t].offset_s for t in self.offset_ids],
+                         "cycle_s": float(np.mean(_cycles(p))),
+                         "cycles_s": _cycles(p),
+                         "offsets_s": [_first(p)[t].offset_s for t in self.offset_ids],
                          cfg.fitness: float(v)} for p, v in zip(plans, metric)],
         }
         return finish_generation(self, row)
@@ -187,3 +214,13 @@ class CMAESTrainer:
         while self.state.queries + self.popsize <= self.config.budget:
             self.generation()
         return self.plan()
+
+
+def _first(plan: SignalPlan | PlanSchedule) -> SignalPlan:
+    return plan.first_plan if isinstance(plan, PlanSchedule) else plan
+
+
+def _cycles(plan: SignalPlan | PlanSchedule) -> list[int]:
+    """Every intersection's cycle, seconds (a schedule: period after period)."""
+    plans = [p.plan for p in plan.periods] if isinstance(plan, PlanSchedule) else [plan]
+    return [q.cycle_s for p in plans for q in p]

@@ -24,12 +24,13 @@ from collections.abc import Sequence
 from typing import Protocol
 
 from tsc_env.plan import SignalPlan
+from tsc_env.plan.schedule import PlanSchedule, load_plan_or_schedule
 from tsc_env.rollout import EpisodeResult, WorkerPool, default_workers, run_plan
 from tsc_env.scenarios import Scenario, get_scenario
 
 
 class Evaluator(Protocol):
-    def evaluate(self, plans: Sequence[SignalPlan], seed: int,
+    def evaluate(self, plans: Sequence[SignalPlan | PlanSchedule], seed: int,
                  record: Sequence[tuple[str, int]] | None = None) -> list[EpisodeResult]: ...
 
     def close(self) -> None: ...
@@ -44,7 +45,7 @@ def _query(scenario: Scenario, plan_json: str, seed: int, env_kwargs: dict,
 
         return record_plan_episode(record_root, record[0], scenario, plan_json, seed, record[1],
                                    env_kwargs)
-    return run_plan(scenario, SignalPlan.from_json(plan_json), seed, **env_kwargs)
+    return run_plan(scenario, load_plan_or_schedule(plan_json), seed, **env_kwargs)
 
 
 def _records(plans, record):
@@ -59,7 +60,7 @@ class SequentialEvaluator:
         self.record_root = record_root
         self.env_kwargs = env_kwargs
 
-    def evaluate(self, plans: Sequence[SignalPlan], seed: int,
+    def evaluate(self, plans: Sequence[SignalPlan | PlanSchedule], seed: int,
                  record: Sequence[tuple[str, int]] | None = None) -> list[EpisodeResult]:
         return [_query(self.scenario, p.to_json(), seed, self.env_kwargs, self.record_root, r)
                 for p, r in zip(plans, _records(plans, record))]
@@ -85,7 +86,7 @@ class ProcessPoolEvaluator:
         """How often a dead worker broke the pool and it was rebuilt."""
         return self._pool.restarts
 
-    def evaluate(self, plans: Sequence[SignalPlan], seed: int,
+    def evaluate(self, plans: Sequence[SignalPlan | PlanSchedule], seed: int,
                  record: Sequence[tuple[str, int]] | None = None) -> list[EpisodeResult]:
         return self._pool.map(_query, [(self.scenario, p.to_json(), seed, self.env_kwargs,
                                         self.record_root, r)
@@ -117,7 +118,7 @@ class RayEvaluator:
                          log_to_driver=False, _system_config={"worker_niceness": 0})
         self._remote = ray.remote(num_cpus=1, max_retries=max_retries)(_query)
 
-    def evaluate(self, plans: Sequence[SignalPlan], seed: int,
+    def evaluate(self, plans: Sequence[SignalPlan | PlanSchedule], seed: int,
                  record: Sequence[tuple[str, int]] | None = None) -> list[EpisodeResult]:
         import ray
 

@@ -2,7 +2,8 @@
 
 Writes into ``out_dir``: ``checkpoint.json`` (atomic, every generation; a rerun resumes from it,
 with the CSV log rewritten to the checkpointed generations so that no row is lost or repeated),
-``plan.json`` and ``plan.add.xml`` (the final plan; plain ``sumo -a plan.add.xml`` runs it),
+``plan.json`` and ``plan.add.xml`` (the final plan, or with ``periods`` > 1 the time-of-day
+schedule and its ``<WAUT>``; plain ``sumo -a plan.add.xml`` runs it),
 ``dataset/`` (every query's cycles and traces, :mod:`tsc_algos.data`), ``log/`` (TorchRL CSV
 logger, TensorBoard too when installed), ``figures/`` (the paper's three:
 waiting time vs queries, cycle length vs queries, phase ratios of intersection 1 against waiting
@@ -21,8 +22,10 @@ import numpy as np
 from tsc_algos.nes.cmaes import CMAESTrainer
 from tsc_algos.nes.evaluators import Evaluator, make_evaluator
 from tsc_algos.nes.trainer import NESConfig, NESTrainer
+from tsc_env.controllers.policies import write_schedule_additional
 from tsc_env.evaluation import evaluate_plan, summarize
 from tsc_env.plan import SignalPlan
+from tsc_env.plan.schedule import PlanSchedule
 from tsc_env.scenarios import Scenario, get_scenario
 from tsc_env.util import atomic_write_text
 from tsc_env.versions import run_environment
@@ -44,9 +47,12 @@ def _logger(out_dir: Path):
 def make_trainer(base_plan: SignalPlan, evaluator: Evaluator, config: NESConfig,
                  **kwargs) -> NESTrainer | CMAESTrainer:
     """The trainer of ``config.method``: :class:`NESTrainer` ('nes') or :class:`CMAESTrainer`
-    ('cmaes'); ``kwargs`` are theirs (``out_dir``, ``on_generation``, ``record``)."""
-    cls = NESTrainer if config.method == "nes" else CMAESTrainer
-    return cls(base_plan, evaluator, config, **kwargs)
+    ('cmaes'); ``kwargs`` are theirs (``out_dir``, ``on_generation``, ``record``; CMA-ES's
+    ``window_s`` for time-of-day periods)."""
+    if config.method == "nes":
+        kwargs.pop("window_s", None)  # NES searches one plan: no periods
+        return NESTrainer(base_plan, evaluator, config, **kwargs)
+    return CMAESTrainer(base_plan, evaluator, config, **kwargs)
 
 
 def _scalars(config: NESConfig) -> tuple[str, ...]:
@@ -89,6 +95,7 @@ def run_nes(scenario: str | Scenario, out_dir: str | Path, config: NESConfig, *,
         if on_generation:
             on_generation(row)
 
+    record = record and config.periods == 1  # a schedule's queries are not recorded
     record_root = None
     if record:  # every query's cycles and traces: the offline stage's batch data
         from tsc_algos.data.collect import dataset_spec_for
@@ -101,21 +108,24 @@ def run_nes(scenario: str | Scenario, out_dir: str | Path, config: NESConfig, *,
     ev = make_evaluator(evaluator, scenario, workers, ray_address, record_root=record_root)
     try:
         trainer = make_trainer(base, ev, config, out_dir=out, on_generation=log,
-                               record=record)
+                               record=record, window_s=(scenario.begin_s, scenario.end_s))
         _sync_csv_log(out / "log" / "nes" / "scalars", trainer.state.history, config)
         loggers.extend(_logger(out))
         plan = trainer.run()
     finally:
         ev.close()
     plan.save(out / "plan.json")
-    plan.write_sumo_additional(out / "plan.add.xml", align_to_s=scenario.begin_s)
+    if isinstance(plan, PlanSchedule):
+        write_schedule_additional(out / "plan.add.xml", scenario, plan)
+    else:
+        plan.write_sumo_additional(out / "plan.add.xml", align_to_s=scenario.begin_s)
     history = trainer.state.history
     plot_nes(history, config.fitness, out / "figures", base.n_greens[0])
 
     seeds = list(config.eval_seeds)
     summary = {"scenario": scenario.name, "config": vars(config) | {"eval_seeds": seeds},
                "queries": trainer.state.queries, "generations": trainer.state.generation,
-               "final_plan": plan.greens, "final_cycle_s": plan.shared_cycle_s,
+               **_final(plan),
                "heldout_seeds": seeds, **run_environment()}
     for name, p in (("current", base), ("nes", plan)):
         summary[name] = summarize(evaluate_plan(scenario, p, seeds, workers=workers))
@@ -123,6 +133,15 @@ def run_nes(scenario: str | Scenario, out_dir: str | Path, config: NESConfig, *,
     summary["waiting_reduction"] = 1.0 - summary["nes"]["waiting_time_s"]["mean"] / cur
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=2))
     return summary
+
+
+def _final(plan: SignalPlan | PlanSchedule) -> dict:
+    """The summary's description of the searched plan (a schedule: per period)."""
+    if isinstance(plan, PlanSchedule):
+        return {"final_plan": [{"start_s": p.start_s, "greens": p.plan.greens,
+                                "cycles_s": p.plan.cycles_s} for p in plan.periods],
+                "final_cycle_s": None}
+    return {"final_plan": plan.greens, "final_cycle_s": plan.shared_cycle_s}
 
 
 def _save(fig, path: Path) -> Path:

@@ -44,7 +44,8 @@ OPTIMIZERS = ("sgd", "adam")
 METHODS = ("nes", "cmaes")
 CYCLES = ("auto", "shared", "own")
 # what a checkpoint written before a field existed ran with
-LEGACY_CONFIG = {"method": "nes", "offsets": False, "offset_sigma_s": 15.0, "cycle": "auto"}
+LEGACY_CONFIG = {"method": "nes", "offsets": False, "offset_sigma_s": 15.0, "cycle": "auto",
+                 "periods": 1}
 
 
 @dataclass
@@ -85,6 +86,11 @@ class NESConfig:
     """cycles of the searched plans: 'shared' (one cycle for all, the paper's constraint),
     'own' (cmaes only: each intersection's cycle is its greens plus lost time, as on real maps
     with mixed cycles) or 'auto' (NES: shared; cmaes: own when the base plan's cycles differ)"""
+    periods: int = 1
+    """time-of-day plans (cmaes only): the episode window cut into this many equal periods,
+    one plan each, all searched together in the same budget and exported as SUMO programs
+    switched by a <WAUT> (tsc_env.plan.schedule); 1 = one plan. A schedule's queries are not
+    recorded into a dataset"""
     seed: int = 0
     """seed of the perturbations and of the generations' SUMO seeds"""
     eval_seeds: tuple[int, ...] = HELDOUT_SEEDS
@@ -105,6 +111,12 @@ class NESConfig:
         if self.cycle == "own" and self.method != "cmaes":
             raise ValueError("cycle='own': only method='cmaes' searches own cycles (the paper's "
                              "NES holds all intersections to one shared cycle)")
+        if not (isinstance(self.periods, int) and not isinstance(self.periods, bool)
+                and self.periods >= 1):
+            raise ValueError(f"periods={self.periods!r}; expected a whole number >= 1")
+        if self.periods > 1 and self.method != "cmaes":
+            raise ValueError(f"periods={self.periods}: time-of-day plans are searched by "
+                             "method='cmaes' only (the paper's NES searches one plan)")
         if not self.offset_sigma_s > 0:
             raise ValueError(f"offset_sigma_s={self.offset_sigma_s!r}; expected > 0 seconds")
         if self.method == "nes" and (self.pairs < 1 or self.budget < 2 * self.pairs):

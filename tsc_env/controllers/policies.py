@@ -1,4 +1,5 @@
-"""Baseline policies for the env: fixed-time, random and cycle-based max-pressure.
+"""Baseline policies for the env: fixed-time (one plan or a time-of-day schedule), random and
+cycle-based max-pressure.
 
 A *policy* is ``policy(observations: dict) -> actions: dict`` (greens in seconds per agent) with
 an optional ``reset()``; any framework plugs in. How ``tsc bench`` runs each one (the env
@@ -12,6 +13,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from tsc_env.plan import SignalPlan
+from tsc_env.plan.schedule import PlanSchedule
 
 
 class FixedTimePolicy:
@@ -22,6 +24,44 @@ class FixedTimePolicy:
 
     def __call__(self, observations: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         return {a: self.greens[a] for a in observations}
+
+
+class ScheduledPlanPolicy:
+    """A time-of-day schedule as a policy: at each decision, the greens of the period in force
+    at the env's time (:mod:`tsc_env.plan.schedule`; run it in ``cycle="own"`` mode with the
+    schedule's first plan as base plan, :func:`schedule_env_kwargs`)."""
+
+    def __init__(self, schedule: PlanSchedule, env):
+        self.schedule = schedule
+        self.env = env
+        self._greens = [{p.tls_id: np.asarray(p.greens_s, np.float32) for p in period.plan}
+                        for period in schedule.periods]
+
+    def __call__(self, observations: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        greens = self._greens[self.schedule.period_index(self.env.time_s)]
+        return {a: greens[a] for a in observations}
+
+
+def schedule_env_kwargs(schedule: PlanSchedule) -> dict:
+    """The env arguments a schedule runs with: its first plan as base plan, own cycles (a
+    period may change the cycle) and, as decision interval, the longest cycle of any period
+    (every intersection starts at most one cycle per decision)."""
+    return {"plan": schedule.first_plan, "cycle": "own",
+            "decision_s": max(c for p in schedule.periods for c in p.plan.cycles_s.values())}
+
+
+def write_schedule_additional(path, scenario, schedule: PlanSchedule):
+    """``schedule``'s SUMO additional file (programs and ``<WAUT>``s) for ``scenario``, with
+    the switch times of the env that runs it (:meth:`PlanSchedule.to_sumo_additional`)."""
+    from tsc_env.env import CycleSignalEnv  # the env module imports this package's users
+
+    env = CycleSignalEnv(scenario, **schedule_env_kwargs(schedule))
+    try:
+        sc = env.scenario
+        return schedule.write_sumo_additional(path, env.decision_times_s, env.decision_s,
+                                              sc.begin_s, sc.end_s)
+    finally:
+        env.close()
 
 
 class RandomPolicy:

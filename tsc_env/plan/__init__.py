@@ -9,6 +9,8 @@ module                       what
 :mod:`~.projection`          the capped-simplex projection of one intersection's greens onto a
                              cycle and the sum-keeping rounding to whole seconds
 :mod:`~.sumo_xml`            SUMO ``<tlLogic>`` additional files (static and actuated)
+:mod:`~.schedule`            :class:`PlanSchedule`: time-of-day plans (one plan per period) and
+                             their SUMO ``<WAUT>`` export
 :mod:`~.errors`              :class:`PlanError`
 ============================ ==================================================================
 
@@ -23,15 +25,20 @@ from tsc_env.plan.projection import (
     project_whole_seconds,
     round_preserving_sum,
 )
+from tsc_env.plan.schedule import SCHEDULE_FORMAT, Period, PlanSchedule, load_plan_or_schedule
 from tsc_env.plan.sumo_xml import tl_logic_additional
 
 __all__ = [
     "MAX_DURATION_S",
     "PLAN_FORMAT",
+    "SCHEDULE_FORMAT",
     "IntersectionProgram",
+    "Period",
     "Phase",
     "PlanError",
+    "PlanSchedule",
     "SignalPlan",
+    "load_plan_or_schedule",
     "project_capped_simplex",
     "project_whole_seconds",
     "round_preserving_sum",

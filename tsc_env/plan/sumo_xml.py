@@ -42,12 +42,24 @@ def tl_logic_additional(programs: Iterable[_Program], program_id: str = "tsc",
         program_type: ``"static"`` (fixed durations) or ``"actuated"`` (each green gets
             ``minDur``/``maxDur`` = its bounds; transitions stay fixed).
     """
+    return additional_file(tl_logic_elements(programs, program_id, offsets_s, program_type))
+
+
+def additional_file(elements: Iterable[str]) -> str:
+    """An ``<additional>`` file holding ``elements`` (lines of XML, already indented)."""
+    return "\n".join(["<?xml version=\"1.0\" encoding=\"UTF-8\"?>",
+                      "<!-- Signal programs written by tsc. Load with: sumo -a FILE -->",
+                      "<additional>", *elements, "</additional>"]) + "\n"
+
+
+def tl_logic_elements(programs: Iterable[_Program], program_id: str = "tsc",
+                      offsets_s: Mapping[str, int] | None = None,
+                      program_type: str = "static") -> list[str]:
+    """The ``<tlLogic>`` elements of :func:`tl_logic_additional`, as indented lines."""
     if program_type not in PROGRAM_TYPES:
         raise ValueError(f"program_type={program_type!r}; valid: {PROGRAM_TYPES}")
     offsets_s = offsets_s or {}
-    lines = ["<?xml version=\"1.0\" encoding=\"UTF-8\"?>",
-             "<!-- Signal programs written by tsc. Load with: sumo -a FILE -->",
-             "<additional>"]
+    lines = []
     for p in programs:
         lines.append(f"    <tlLogic id={quoteattr(p.tls_id)} programID={quoteattr(program_id)}"
                      f" type=\"{program_type}\" offset=\"{int(offsets_s.get(p.tls_id, 0))}\">")
@@ -61,5 +73,4 @@ def tl_logic_additional(programs: Iterable[_Program], program_id: str = "tsc",
                     attrs += f" minDur=\"{p.min_green_s[i]}\" maxDur=\"{p.max_green_s[i]}\""
             lines.append(f"        <phase {attrs}/>{comment}")
         lines.append("    </tlLogic>")
-    lines.append("</additional>")
-    return "\n".join(lines) + "\n"
+    return lines
