@@ -6,9 +6,13 @@ intersection can run, then the exact per-intersection projection) and rounded to
 Each uses common random numbers within a generation (one SUMO seed per generation, a new seed each
 generation, never a held-out seed); a query is one full episode. The result of each run is
 evaluated on the held-out seeds. ``cmaes-offsets`` searches the offsets too (one per
-intersection after the first, circular; ``tsc nes --method cmaes --offsets``).
+intersection after the first, circular; ``tsc nes --method cmaes --offsets``); ``cmaes-tod``
+searches a time-of-day schedule (``--periods`` equal periods, one plan each, in the same budget;
+``tsc search --periods K``), ``cmaes-tod-offsets`` with the offsets.
 
     python benchmarks/plan_search.py --methods nes cmaes cmaes-offsets random --seeds 0 1 2
+    python benchmarks/plan_search.py --methods cmaes-tod --seeds 0 --json \
+        benchmarks/results/plan_search_tod.json
 
 Writes ``benchmarks/results/plan_search.json`` (atomically) and prints a markdown table. Runs
 are resumable: a finished (method, seed) is read back from the JSON instead of rerun.
@@ -33,8 +37,9 @@ from tsc_algos.nes import (
     integer_members,
     make_evaluator,
 )
+from tsc_env.controllers.policies import write_schedule_additional
 from tsc_env.evaluation import evaluate_plan, summarize
-from tsc_env.plan import SignalPlan
+from tsc_env.plan import Period, PlanSchedule, SignalPlan
 from tsc_env.scenarios import get_scenario
 from tsc_env.seeds import HELDOUT_SEEDS as HELDOUT
 
@@ -52,11 +57,13 @@ def run_nes(base, evaluator, budget, seed, args):
     return plan, curve
 
 
-def run_cmaes(base, evaluator, budget, seed, args, offsets=False):
+def run_cmaes(base, evaluator, budget, seed, args, offsets=False, periods=1):
     """The library's CMA-ES (``CMAESTrainer``, ``tsc nes --method cmaes``): pycma from 2 sigma,
     bit for bit the loop this script ran before the library had it (tests/test_cmaes.py)."""
-    cfg = NESConfig(method="cmaes", budget=budget, seed=seed, sigma=args.sigma, offsets=offsets)
-    trainer = CMAESTrainer(base, evaluator, cfg)
+    cfg = NESConfig(method="cmaes", budget=budget, seed=seed, sigma=args.sigma, offsets=offsets,
+                    periods=periods)
+    sc = evaluator.scenario
+    trainer = CMAESTrainer(base, evaluator, cfg, window_s=(sc.begin_s, sc.end_s))
     plan = trainer.run()
     curve = [(r["queries"], r["mean_waiting_time_s"]) for r in trainer.state.history]
     return plan, curve
@@ -65,6 +72,17 @@ def run_cmaes(base, evaluator, budget, seed, args, offsets=False):
 def run_cmaes_offsets(base, evaluator, budget, seed, args):
     """CMA-ES over the greens and the offsets (``--method cmaes --offsets``)."""
     return run_cmaes(base, evaluator, budget, seed, args, offsets=True)
+
+
+def run_cmaes_tod(base, evaluator, budget, seed, args):
+    """A time-of-day schedule: ``--periods`` equal periods, one plan each, searched jointly
+    (``tsc search --periods K``)."""
+    return run_cmaes(base, evaluator, budget, seed, args, periods=args.periods)
+
+
+def run_cmaes_tod_offsets(base, evaluator, budget, seed, args):
+    """A time-of-day schedule with the (first period's) offsets searched too."""
+    return run_cmaes(base, evaluator, budget, seed, args, offsets=True, periods=args.periods)
 
 
 def run_random(base, evaluator, budget, seed, args):
@@ -97,16 +115,35 @@ def write_artifacts(base: SignalPlan, run: dict, root: Path, scenario) -> Path:
     """``root/<scenario>-<method>/seed<k>/plan.json`` and ``plan.add.xml`` of one finished run
     (its greens and offsets on the base plan's phases), so anyone can rerun it in plain
     ``sumo -a`` or ``tsc bench --controllers plan:PATH`` without searching again."""
-    plan = base.with_greens({t: list(g) for t, g in run["plan"].items()})
-    plan = plan.with_offsets(run.get("offsets_s") or {})
     out = root / f"{scenario.name}-{run['method']}" / f"seed{run['seed']}"
     out.mkdir(parents=True, exist_ok=True)
+    if "periods" in run:  # a time-of-day schedule: its programs and <WAUT>s
+        sched = PlanSchedule(tuple(
+            Period(p["start_s"], base.with_greens({t: list(g) for t, g in p["plan"].items()})
+                   .with_offsets(p["offsets_s"])) for p in run["periods"]))
+        sched.save(out / "plan.json")
+        write_schedule_additional(out / "plan.add.xml", scenario, sched)
+        return out
+    plan = base.with_greens({t: list(g) for t, g in run["plan"].items()})
+    plan = plan.with_offsets(run.get("offsets_s") or {})
     plan.save(out / "plan.json")
     plan.write_sumo_additional(out / "plan.add.xml", align_to_s=scenario.begin_s)
     return out
 
 
+def describe(plan: SignalPlan | PlanSchedule) -> dict:
+    """What a run's JSON keeps of its plan (a schedule: its periods; ``plan`` is the first)."""
+    first = plan.first_plan if isinstance(plan, PlanSchedule) else plan
+    out = {"plan": first.greens, "offsets_s": first.offsets_s, "cycle_s": first.shared_cycle_s}
+    if isinstance(plan, PlanSchedule):
+        out["periods"] = [{"start_s": p.start_s, "plan": p.plan.greens,
+                           "offsets_s": p.plan.offsets_s, "cycle_s": p.plan.shared_cycle_s}
+                          for p in plan.periods]
+    return out
+
+
 METHODS = {"nes": run_nes, "cmaes": run_cmaes, "cmaes-offsets": run_cmaes_offsets,
+           "cmaes-tod": run_cmaes_tod, "cmaes-tod-offsets": run_cmaes_tod_offsets,
            "random": run_random}
 
 
@@ -120,6 +157,8 @@ def main() -> int:
     p.add_argument("--sigma", type=float, default=NESConfig.sigma,
                    help="NES perturbation scale (CMA-ES starts at twice it), seconds")
     p.add_argument("--lr", type=float, default=NESConfig.lr, help="alpha of the NES update")
+    p.add_argument("--periods", type=int, default=3,
+                   help="time-of-day periods of the cmaes-tod methods (equal lengths)")
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--json", default="benchmarks/results/plan_search.json")
     p.add_argument("--artifacts", default="benchmarks/results/artifacts",
@@ -141,21 +180,21 @@ def main() -> int:
     try:
         for method in args.methods:
             for seed in args.seeds:
-                key = f"{method}/{seed}/{args.budget}"
+                key = f"{method}/{seed}/{args.budget}" + (f"/p{args.periods}"
+                                                          if "tod" in method else "")
                 if key in results["runs"]:
                     continue
                 t0 = time.time()
                 plan, curve = METHODS[method](base, evaluator, args.budget, seed, args)
                 held = summarize(evaluate_plan(scenario, plan, HELDOUT, workers=args.workers))
                 results["runs"][key] = {"method": method, "seed": seed, "budget": args.budget,
-                                        "wall_s": time.time() - t0, "plan": plan.greens,
-                                        "offsets_s": plan.offsets_s,
-                                        "cycle_s": plan.shared_cycle_s, "heldout": held,
-                                        "curve": curve}
+                                        "wall_s": time.time() - t0, **describe(plan),
+                                        "heldout": held, "curve": curve}
                 write_json(path, results)
                 write_artifacts(base, results["runs"][key], Path(args.artifacts), scenario)
                 print(f"{key}: waiting {held['waiting_time_s']['mean']:.2f} s, cycle "
-                      f"{plan.shared_cycle_s} s, {time.time() - t0:.0f} s", flush=True)
+                      f"{results['runs'][key]['cycle_s']} s, {time.time() - t0:.0f} s",
+                      flush=True)
     finally:
         evaluator.close()
     for run in results["runs"].values():  # also the runs read back (written before this)
