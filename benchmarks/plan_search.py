@@ -37,6 +37,7 @@ from tsc_algos.nes import (
     integer_members,
     make_evaluator,
 )
+from tsc_algos.nes.trainer import FITNESS_METRICS
 from tsc_env.controllers.policies import write_schedule_additional
 from tsc_env.evaluation import evaluate_plan, summarize
 from tsc_env.plan import Period, PlanSchedule, SignalPlan
@@ -50,10 +51,11 @@ def to_plan(base: SignalPlan, geom: PlanGeometry, x: np.ndarray) -> SignalPlan:
 
 def run_nes(base, evaluator, budget, seed, args):
     """The library's NES (``NESTrainer``, what ``tsc nes`` runs), NESConfig's other defaults."""
-    cfg = NESConfig(budget=budget, seed=seed, sigma=args.sigma, lr=args.lr)
+    cfg = NESConfig(budget=budget, seed=seed, sigma=args.sigma, lr=args.lr,
+                    fitness=args.fitness)
     trainer = NESTrainer(base, evaluator, cfg)
     plan = trainer.run()
-    curve = [(r["queries"], r["mean_waiting_time_s"]) for r in trainer.state.history]
+    curve = [(r["queries"], r[f"mean_{cfg.fitness}"]) for r in trainer.state.history]
     return plan, curve
 
 
@@ -61,11 +63,11 @@ def run_cmaes(base, evaluator, budget, seed, args, offsets=False, periods=1):
     """The library's CMA-ES (``CMAESTrainer``, ``tsc nes --method cmaes``): pycma from 2 sigma,
     bit for bit the loop this script ran before the library had it (tests/test_cmaes.py)."""
     cfg = NESConfig(method="cmaes", budget=budget, seed=seed, sigma=args.sigma, offsets=offsets,
-                    periods=periods)
+                    periods=periods, fitness=args.fitness)
     sc = evaluator.scenario
     trainer = CMAESTrainer(base, evaluator, cfg, window_s=(sc.begin_s, sc.end_s))
     plan = trainer.run()
-    curve = [(r["queries"], r["mean_waiting_time_s"]) for r in trainer.state.history]
+    curve = [(r["queries"], r[f"mean_{cfg.fitness}"]) for r in trainer.state.history]
     return plan, curve
 
 
@@ -159,6 +161,9 @@ def main() -> int:
     p.add_argument("--lr", type=float, default=NESConfig.lr, help="alpha of the NES update")
     p.add_argument("--periods", type=int, default=3,
                    help="time-of-day periods of the cmaes-tod methods (equal lengths)")
+    p.add_argument("--fitness", default=NESConfig.fitness, choices=FITNESS_METRICS,
+                   help="metric each search minimizes (RESCO maps: delay_s, RESCO's metric); "
+                        "random search always uses waiting_time_s")
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--json", default="benchmarks/results/plan_search.json")
     p.add_argument("--artifacts", default="benchmarks/results/artifacts",
@@ -180,8 +185,9 @@ def main() -> int:
     try:
         for method in args.methods:
             for seed in args.seeds:
-                key = f"{method}/{seed}/{args.budget}" + (f"/p{args.periods}"
-                                                          if "tod" in method else "")
+                key = (f"{method}/{seed}/{args.budget}"
+                       + (f"/p{args.periods}" if "tod" in method else "")
+                       + (f"/{args.fitness}" if args.fitness != NESConfig.fitness else ""))
                 if key in results["runs"]:
                     continue
                 t0 = time.time()
@@ -189,6 +195,7 @@ def main() -> int:
                 held = summarize(evaluate_plan(scenario, plan, HELDOUT, workers=args.workers))
                 results["runs"][key] = {"method": method, "seed": seed, "budget": args.budget,
                                         "wall_s": time.time() - t0, **describe(plan),
+                                        "fitness": args.fitness,
                                         "heldout": held, "curve": curve}
                 write_json(path, results)
                 write_artifacts(base, results["runs"][key], Path(args.artifacts), scenario)
