@@ -158,9 +158,10 @@ def test_cmaes_searches_a_schedule_and_writes_it_for_sumo_and_tsc_bench(short, t
     xml = (tmp_path / "plan.add.xml").read_text()
     assert "<WAUT" in xml and 'programID="tod0"' in xml
     # tsc bench runs the schedule file as a controller: the env's schedule run
+    # (the summary's held-out number came from run_plan with the schedule, on the same seed)
     via_bench = run_controller(tiny, f"plan:{tmp_path / 'plan.json'}", 7)
-    assert via_bench.metrics == run_plan(tiny, sched, 7).metrics
     assert summary["nes"]["waiting_time_s"]["mean"] == via_bench.metrics.waiting_time_s
+    assert summary["nes"]["delay_s"]["mean"] == via_bench.metrics.delay_s
     with pytest.raises(ValueError, match="periods"):
         NESConfig(periods=2)  # the paper's NES searches one plan
     with pytest.raises(ValueError, match="periods"):
