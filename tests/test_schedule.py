@@ -166,3 +166,18 @@ def test_cmaes_searches_a_schedule_and_writes_it_for_sumo_and_tsc_bench(short, t
         NESConfig(periods=2)  # the paper's NES searches one plan
     with pytest.raises(ValueError, match="periods"):
         NESConfig(method="cmaes", periods=0)
+
+
+def test_tsc_evaluate_takes_a_schedule_file(capsys, tmp_path, short_arterial5_cfg):
+    from tsc_algos.cli import main
+
+    sc = get_scenario(str(short_arterial5_cfg))
+    cur = sc.current_plan()
+    sched = PlanSchedule((Period(sc.begin_s, cur), Period(
+        sc.begin_s + 300, cur.with_greens({"J3": (60, 45), "J4": (90, 49)}))))
+    path = sched.save(tmp_path / "schedule.json")
+    assert main(["evaluate", "--scenario", str(short_arterial5_cfg), "--plan", str(path),
+                 "--seeds", "2", "--workers", "1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["runs"][0]["waiting_time_s"] == run_plan(sc, sched, 2).metrics.waiting_time_s
+    assert out["runs"][0]["waiting_time_s"] != run_plan(sc, cur, 2).metrics.waiting_time_s

@@ -63,13 +63,28 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
+def _load_plan_or_schedule(spec: str, scenario):
+    """``current``, a plan JSON file or a time-of-day schedule JSON file (``tsc search
+    --periods``), by the file's ``format``."""
+    from tsc_env.plan import SCHEDULE_FORMAT, PlanSchedule
+
+    if spec != "current":
+        try:
+            head = json.loads(Path(spec).read_text())
+        except (OSError, ValueError, UnicodeDecodeError):
+            head = None  # SignalPlan.load says what is wrong with the file
+        if isinstance(head, dict) and head.get("format") == SCHEDULE_FORMAT:
+            return PlanSchedule.load(spec)
+    return _load_plan(spec, scenario)
+
+
 def cmd_evaluate(args: argparse.Namespace) -> int:
     from tsc_env.evaluation import evaluate_plan, summarize
     from tsc_env.metrics import METRIC_NAMES
     from tsc_env.scenarios import get_scenario
 
     scenario = get_scenario(args.scenario)
-    plan = _load_plan(args.plan, scenario)
+    plan = _load_plan_or_schedule(args.plan, scenario)
     with progress_bar(disable=args.json) as bar:
         task = bar.add_task(f"{scenario.name}: {args.plan}", total=len(args.seeds))
         runs = evaluate_plan(scenario, plan, args.seeds, workers=args.workers,
@@ -262,7 +277,8 @@ def build_parser(commands: Collection[str] | None = None) -> argparse.ArgumentPa
 
     p = sub.add_parser("evaluate", help="evaluate a fixed-time plan on seeds")
     p.add_argument("--scenario", default="arterial5")
-    p.add_argument("--plan", default="current", help="'current' or a plan JSON file")
+    p.add_argument("--plan", default="current",
+                   help="'current', a plan JSON file or a time-of-day schedule JSON file")
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
