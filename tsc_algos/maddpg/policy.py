@@ -56,7 +56,10 @@ class DeployedPolicy:
     """The exported actors as ``policy(observations, missing=None) -> greens`` (seconds).
 
     ``fallback``: an agent whose observation is missing gets the base plan's greens (default);
-    without it, its actor acts on the observation it is given.
+    without it, its actor acts on the observation it is given. Around a base plan with mixed
+    cycles, a zero-sum bounded actor's greens (``centered``, ``exact``) are returned in whole
+    seconds on each intersection's base cycle (:meth:`on_base_cycle`), so they keep that cycle
+    in the env's own-cycle mode.
     """
 
     def __init__(self, actors: Actors, base_plan: SignalPlan, agents: list[str], max_obs: int,
@@ -71,6 +74,22 @@ class DeployedPolicy:
         self.fallback = fallback
         # the env the greens are meant for: own cycles for the paper's free bounded action
         self.env_kwargs = dict(getattr(actors, "env_kwargs", {}))
+        # zero-sum bounded actors promise the base plan's cycles; around a plan whose cycles
+        # differ (run in the env's own-cycle mode) their greens are handed over on them
+        self.keeps_cycle = (getattr(actors, "projection", None) in ("centered", "exact")
+                            and base_plan.shared_cycle_s is None)
+
+    def on_base_cycle(self, agent: str, greens: np.ndarray) -> np.ndarray:
+        """``greens`` clipped to the base plan's bounds and projected onto the agent's base
+        cycle, in whole seconds (largest remainder, keeping the sum).
+
+        A shared-cycle env does this itself (so a plan with one cycle gets the actor's output
+        as it is); the own-cycle mode, which runs a plan with mixed cycles, only rounds each
+        green, and a rounding or a clip-back there would lengthen or shorten the cycle and
+        shift the intersection's offset against the others from then on."""
+        prog = self.base_plan[agent]
+        x = np.clip(np.asarray(greens, float), prog.min_green_s, prog.max_green_s)
+        return prog.project(x, prog.cycle_s).astype(np.float32)
 
     def _read(self, agent: str, o, told_missing: bool) -> tuple[np.ndarray | None, bool]:
         """The observation the actor would see (flag stripped) and whether it is missing."""
@@ -117,6 +136,8 @@ class DeployedPolicy:
                 else:
                     n = self.base_plan[a].n_greens
                     out[a] = self.actors.agent_action(obs, j)[:n].numpy().astype(np.float32)
+                    if self.keeps_cycle:
+                        out[a] = self.on_base_cycle(a, out[a])
         return out
 
 
