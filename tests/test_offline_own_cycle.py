@@ -5,6 +5,8 @@ lost time, and the greens are only clipped and rounded, never projected onto a c
 - a zero-sum bounded policy (``centered``, ``exact``) keeps every intersection on its base
   cycle there too: its greens are rounded keeping their sum, so no intersection's cycle (and
   with it its offset against the others) drifts by a rounding or a clip-back;
+- the exploration episodes' zero-sum noise keeps each intersection's cycle in own mode, as its
+  docstring promises.
 """
 
 from __future__ import annotations
@@ -66,3 +68,15 @@ def test_zero_sum_policy_keeps_every_base_cycle_in_own_mode(short_cologne8, tmp_
         env.close()
     assert moved  # the policy does act (untrained, its greens differ from the plan's)
 
+
+def test_exploration_noise_keeps_every_cycle_in_own_mode(short_cologne8, tmp_path):
+    from tsc_algos.data import OfflineDataset, explore
+
+    plan = short_cologne8.current_plan()
+    ds = explore(str(tmp_path / "explore"), short_cologne8, plan, 1, 3.0, workers=1)
+    tr, _ = OfflineDataset.open(ds.root).load()
+    act, real = tr["agents", "action"], tr["agents", "phase_mask"]
+    sums = (act * real).sum(-1)                                                     # [T, N]
+    want = torch.tensor([float(sum(plan[a].greens_s)) for a in ds.spec.agents])
+    assert bool((act != tr["agents", "base_action"]).any())  # the noise moved greens
+    torch.testing.assert_close(sums, want.expand_as(sums))

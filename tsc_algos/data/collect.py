@@ -56,10 +56,14 @@ class PolicySource:
 
 class _NoisyPlanPolicy:
     """A plan's greens plus ``N(0, noise_s)`` seconds per green and cycle (seeded per episode);
-    the env then clips and projects them like any action."""
+    the env then clips and projects them like any action. With ``zero_sum`` the noisy greens
+    are handed over clipped and projected onto each intersection's own cycle in the plan, in
+    whole seconds keeping the sum: what a shared-cycle env does with them anyway, and what keeps
+    every cycle (and so every offset) in the own-cycle mode, which only rounds each green."""
 
     def __init__(self, plan: SignalPlan, noise_s: float, seed: int, episode: int,
                  zero_sum: bool = False):
+        self.plan = plan
         self.fixed = FixedTimePolicy(plan)
         self.noise_s, self.rng_seed, self.zero_sum = noise_s, [seed, episode, 7], zero_sum
         self.reset()
@@ -74,7 +78,14 @@ class _NoisyPlanPolicy:
             if self.zero_sum:
                 noise = {a: e - e.mean() for a, e in noise.items()}
             acts = {a: g + noise[a] for a, g in acts.items()}
+            if self.zero_sum:
+                acts = {a: self._on_cycle(a, g) for a, g in acts.items()}
         return acts
+
+    def _on_cycle(self, agent: str, greens: np.ndarray) -> np.ndarray:
+        prog = self.plan[agent]
+        x = np.clip(np.asarray(greens, float), prog.min_green_s, prog.max_green_s)
+        return prog.project(x, prog.cycle_s)
 
 
 def _source_env(sc: Scenario, source, seed: int, episode: int, env_kwargs: dict):
