@@ -84,3 +84,27 @@ def test_base_commands_import_no_torch():
                          check=True).stdout
     assert out.strip() == "False"
     assert set(ALGORITHM_COMMANDS) == set(CONFIGS) | {"search"}
+
+
+def test_pipeline_searches_the_fitness_it_is_given(monkeypatch, tmp_path):
+    """``tsc pipeline --fitness delay_s`` (the RESCO maps' metric) reaches stage 1's search."""
+    import tsc_algos.pipeline as pipeline
+
+    args = build_parser().parse_args(["pipeline", "--method", "cmaes", "--fitness", "delay_s"])
+    cfg = config_from_args(PipelineConfig, args)
+    assert cfg.fitness == "delay_s" and PipelineConfig().fitness == NESConfig().fitness
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def run_nes(scenario, out, config, **kwargs):
+        seen["config"] = config
+        raise Stop
+
+    monkeypatch.setattr(pipeline, "run_nes", run_nes)
+    with pytest.raises(Stop):
+        pipeline.run_pipeline("cologne8", tmp_path, cfg)
+    assert seen["config"].fitness == "delay_s" and seen["config"].method == "cmaes"
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["pipeline", "--fitness", "speed"])

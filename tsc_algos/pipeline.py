@@ -23,7 +23,7 @@ from pathlib import Path
 from tsc_algos.data import OfflineDataset, explore
 from tsc_algos.maddpg.trainer import OfflineConfig, OfflineTrainer, process_evaluator
 from tsc_algos.nes.run import run_nes
-from tsc_algos.nes.trainer import METHODS, NESConfig
+from tsc_algos.nes.trainer import FITNESS_METRICS, METHODS, NESConfig
 from tsc_env.bench import run_bench
 from tsc_env.plan import SignalPlan
 from tsc_env.scenarios import get_scenario
@@ -47,6 +47,8 @@ class PipelineConfig:
     --method; a better plan on arterial5, docs/nes.md)"""
     offsets: bool = False
     """stage 1 searches the offsets too (method cmaes only)"""
+    fitness: str = field(default=NESConfig.fitness, metadata={"choices": FITNESS_METRICS})
+    """metric stage 1 minimizes (tsc nes --fitness; RESCO maps such as cologne8: delay_s)"""
     budget: int = NESConfig.budget
     """NES simulator queries (stage 1)"""
     iterations: int = 3000
@@ -91,7 +93,7 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
     sc = get_scenario(scenario)
     say(f"stage 1: {'NES' if cfg.method == 'nes' else 'CMA-ES'}, {budget} queries")
     nes_cfg = NESConfig(method=cfg.method, offsets=cfg.offsets, budget=budget, seed=seed,
-                        eval_seeds=tuple(eval_seeds))
+                        eval_seeds=tuple(eval_seeds), fitness=cfg.fitness)
     nes = run_nes(sc, out / "nes", nes_cfg, workers=workers,
                   on_generation=lambda r: say(f"NES generation {r['generation']}: "
                                               f"{r['queries']} queries"))
@@ -121,7 +123,8 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
                       workers=workers)
     names = {controllers[1]: "NES plan", controllers[2]: "offline MADDPG"}
     lines = [f"# Pipeline report: {sc.name}", "",
-             f"NES: {budget} queries (seed {seed}); offline MADDPG: components "
+             f"{'NES' if cfg.method == 'nes' else 'CMA-ES'}: {nes['queries']} queries "
+             f"(budget {budget}, fitness {cfg.fitness}, seed {seed}); offline MADDPG: components "
              f"{list(components)}, {iterations} iterations, dataset = the NES queries"
              + (f" and {cfg.explore_episodes} exploration episodes (noise "
                 f"{cfg.explore_noise_s} s)." if cfg.explore_episodes else " only."),
