@@ -53,7 +53,8 @@ def tv_batch(B=2):
         for j in range(N):
             for p in range(P):
                 ps[b, j, p, 0, 0] = 100 * j + 10 * p + b
-    act = torch.tensor([[[35.0, 15.0], [20.0, 30.0], [40.0, 0.0]]]).expand(B, N, P).clone()
+    # the actions' own cycles (greens + lost time): 70, 60 and 50 s
+    act = torch.tensor([[[45.0, 15.0], [20.0, 30.0], [40.0, 0.0]]]).expand(B, N, P).clone()
     return TensorDict({"agents": TensorDict({"observation": obs, "action": act,
                                              "phase_start_observation": ps},
                                             batch_size=[B, N]),
@@ -75,14 +76,16 @@ def test_phase_weight_forms():
     td = tv_batch()
     base = tv_loss(tv_weights="base").tv_phase_weights(td)[0]
     torch.testing.assert_close(base, torch.tensor([[0.5, 0.5], [0.25, 0.75], [1.0, 0.0]]))
-    # paper: (b_p + L_p) / C(a) = base share * C_base / C(a), C(a) = 80 s
+    # paper: (b_p + L_p) / C_j(a) = base share * C_base / C_j(a), each intersection's own
+    # cycle C_j(a) (70, 60, 50 s; the batch's recorded 80-s cycle_s is not used)
     paper = tv_loss(tv_weights="paper").tv_phase_weights(td)[0]
-    torch.testing.assert_close(paper, torch.tensor([[30 / 80, 30 / 80], [15 / 80, 45 / 80],
-                                                    [50 / 80, 0.0]]))
-    # action: (a_p + L_p) / C(a), padded greens 0
+    torch.testing.assert_close(paper, torch.tensor([[30 / 70, 30 / 70], [15 / 60, 45 / 60],
+                                                    [50 / 50, 0.0]]))
+    # action: (a_p + L_p) / C_j(a), padded greens 0: every intersection's weights sum to 1
     action = tv_loss(tv_weights="action").tv_phase_weights(td)[0]
-    torch.testing.assert_close(action, torch.tensor([[40 / 80, 20 / 80], [25 / 80, 35 / 80],
-                                                     [50 / 80, 0.0]]))
+    torch.testing.assert_close(action, torch.tensor([[50 / 70, 20 / 70], [25 / 60, 35 / 60],
+                                                     [50 / 50, 0.0]]))
+    torch.testing.assert_close(action.sum(-1), torch.ones(N))
     with pytest.raises(ValueError, match="tv_weights"):
         tv_loss(tv_weights="bogus")
 

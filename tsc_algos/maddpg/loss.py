@@ -16,7 +16,8 @@ Critic of agent i (centralized), with target networks (TorchRL ``SoftUpdate``)::
 - ``w_p`` (``tv_weights``): ``"base"`` the share of the cycle that phase p (green p and its
   transition) takes in the *base plan*, ``(b_p + L_p) / C_b`` (``phase_weights``), whose weights do
   not depend on the action; ``"paper"`` the paper's eq. (ba) literally, ``(b_p + L_p) / C(a)``
-  over the data action's cycle; ``"action"`` the data action's own shares ``(a_p + L_p) / C(a)``
+  over the data action's cycle (each intersection's own: its greens plus its lost time);
+  ``"action"`` the data action's own shares ``(a_p + L_p) / C(a)``
   (the exact decomposition before the paper's ``b_i >> delta t_i`` step). Both forms with the
   action in them hand the critic an action gradient the reward does not have (lengthen whichever
   phase had the lower waiting rate).
@@ -60,7 +61,6 @@ class OfflineMADDPGLoss(LossModule):
         next_observation: tuple = ("next", "agents", "observation")
         reward: tuple = ("next", "agents", "reward")
         done: tuple = ("next", "done")
-        cycle: tuple = ("cycle_s",)
         phase_start_observation: tuple = ("agents", "phase_start_observation")
 
     default_keys = _AcceptedKeys
@@ -142,10 +142,13 @@ class OfflineMADDPGLoss(LossModule):
         B, N, P = act.shape
         if self.tv_weights == "base":
             return self.phase_weights.expand(B, N, P)
-        cycle = td.get(self.tensor_keys.cycle).reshape(B, 1, 1)
+        # each intersection's own cycle C_j(a) = its greens + lost time (the recorded
+        # ("cycle_s",) is one intersection's: on maps with mixed cycles the others' differ)
+        parts = (act + self.lost_after) * (act > 0)
+        cycle = parts.sum(-1, keepdim=True)                                   # [B, N, 1]
         if self.tv_weights == "paper":
             return self.phase_weights * self.base_cycle_s.reshape(N, 1) / cycle
-        return (act + self.lost_after) * (act > 0) / cycle
+        return parts / cycle
 
     def qbar_states(self, td: TensorDictBase) -> torch.Tensor:
         """The state Q-bar of (agent i, phase p) is evaluated at, [B, N, P, N, D]."""
