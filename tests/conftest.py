@@ -149,3 +149,20 @@ def short_user_model(user_model) -> Path:
     d = user_model.parent
     return write_sumocfg(d / "grid_short.sumocfg", str(d / "grid.net.xml"),
                          [str(d / "grid.rou.xml")], 0, 300)
+
+
+def plain_sumo(env, seed: int, tmp_path, additional=()):
+    """Plain ``sumo`` on the env's files without its base-plan file, plus ``additional``: SUMO's
+    own tripinfo metrics of the env's window (what the env's run must equal)."""
+    from tsc_env.metrics import episode_metrics
+
+    cfg = env.sumo_config(seed)
+    cfg = dataclasses.replace(
+        cfg, additional_files=(*env.files.additional_files, *map(str, additional)),
+        tripinfo_file=str(tmp_path / "plain-ti.xml"),
+        statistics_file=str(tmp_path / "plain-st.xml"))
+    sumo_home()
+    subprocess.run(cfg.command(sumo_binary()), check=True, capture_output=True)
+    sc = env.scenario
+    return episode_metrics(cfg.tripinfo_file, sc.begin_s, sc.end_s, env.delta_s,
+                           cfg.statistics_file)

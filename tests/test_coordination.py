@@ -10,19 +10,18 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import subprocess
 import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
 from pettingzoo.test import parallel_api_test
 
+from tests.conftest import plain_sumo
 from tsc_env import CycleSignalEnv
-from tsc_env.metrics import episode_metrics
 from tsc_env.network import read_plan
 from tsc_env.plan import PlanError, SignalPlan
 from tsc_env.scenarios import get_scenario
-from tsc_env.simulation import Simulation, sumo_binary, sumo_home
+from tsc_env.simulation import Simulation, sumo_home
 
 OFFSETS = {"J1": 0, "J2": 37, "J3": 75, "J4": 112, "J5": 149}
 
@@ -139,20 +138,6 @@ def run_constant(env: CycleSignalEnv, seed: int, greens=None):
     while env.agents:
         _, _, _, _, infos = env.step({a: greens[a] for a in env.agents})
     return infos
-
-
-def plain_sumo(env: CycleSignalEnv, seed: int, tmp_path, additional=()):
-    """Plain ``sumo`` on the env's files without its base-plan file, plus ``additional``."""
-    cfg = env.sumo_config(seed)
-    cfg = dataclasses.replace(
-        cfg, additional_files=(*env.files.additional_files, *map(str, additional)),
-        tripinfo_file=str(tmp_path / "plain-ti.xml"),
-        statistics_file=str(tmp_path / "plain-st.xml"))
-    sumo_home()
-    subprocess.run(cfg.command(sumo_binary()), check=True, capture_output=True)
-    sc = env.scenario
-    return episode_metrics(cfg.tripinfo_file, sc.begin_s, sc.end_s, env.delta_s,
-                           cfg.statistics_file)
 
 
 def record_states(monkeypatch, agents_of) -> dict[int, dict[str, str]]:

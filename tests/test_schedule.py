@@ -8,19 +8,17 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import subprocess
 import xml.etree.ElementTree as ET
 
 import pytest
 
+from tests.conftest import plain_sumo
 from tsc_env import CycleSignalEnv
 from tsc_env.controllers.policies import ScheduledPlanPolicy, schedule_env_kwargs
-from tsc_env.metrics import episode_metrics
 from tsc_env.plan import PlanError
 from tsc_env.plan.schedule import Period, PlanSchedule, load_plan_or_schedule
 from tsc_env.rollout import run_episode, run_plan
 from tsc_env.scenarios import get_scenario
-from tsc_env.simulation import sumo_binary, sumo_home
 
 
 @pytest.fixture(scope="module")
@@ -42,21 +40,6 @@ def three_periods(current, begin):
     p2 = current.with_greens({"J1": (12, 20, 50, 32, 14), "J2": (60, 24, 52),
                               "J4": (90, 49), "J5": (70, 69)})
     return PlanSchedule((Period(begin, p0), Period(begin + 250, p1), Period(begin + 560, p2)))
-
-
-def plain_sumo(env: CycleSignalEnv, seed: int, tmp_path, additional):
-    """Plain ``sumo`` on the env's network and routes (not its base-plan file) plus
-    ``additional``: SUMO's own tripinfo metrics of the window."""
-    cfg = env.sumo_config(seed)
-    cfg = dataclasses.replace(
-        cfg, additional_files=(*env.files.additional_files, str(additional)),
-        tripinfo_file=str(tmp_path / "plain-ti.xml"),
-        statistics_file=str(tmp_path / "plain-st.xml"))
-    sumo_home()
-    subprocess.run(cfg.command(sumo_binary()), check=True, capture_output=True)
-    sc = env.scenario
-    return episode_metrics(cfg.tripinfo_file, sc.begin_s, sc.end_s, env.delta_s,
-                           cfg.statistics_file)
 
 
 def test_schedule_model_round_trips_and_validates(current):
@@ -107,7 +90,7 @@ def test_env_runs_the_schedule_and_sumo_runs_its_waut_export(short, current, tmp
     root = ET.parse(add).getroot()
     assert {w.get("id") for w in root.iter("WAUT")} == {f"tod-{a}" for a in switches
                                                         if switches[a]}
-    assert env.episode_metrics == plain_sumo(env, 3, tmp_path, add)
+    assert env.episode_metrics == plain_sumo(env, 3, tmp_path, [add])
     env.close()
 
 

@@ -66,15 +66,10 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
 def _load_plan_or_schedule(spec: str, scenario):
     """``current``, a plan JSON file or a time-of-day schedule JSON file (``tsc search
     --periods``), by the file's ``format``."""
-    from tsc_env.plan import SCHEDULE_FORMAT, PlanSchedule
+    from tsc_env.plan.schedule import PlanSchedule, is_schedule_file
 
-    if spec != "current":
-        try:
-            head = json.loads(Path(spec).read_text())
-        except (OSError, ValueError, UnicodeDecodeError):
-            head = None  # SignalPlan.load says what is wrong with the file
-        if isinstance(head, dict) and head.get("format") == SCHEDULE_FORMAT:
-            return PlanSchedule.load(spec)
+    if spec != "current" and is_schedule_file(spec):
+        return PlanSchedule.load(spec)
     return _load_plan(spec, scenario)
 
 

@@ -23,9 +23,6 @@ the ``tsc.controllers`` entry points; any ``module:callable`` is a third-party a
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 from tsc_env.controllers.bounded_pressure import bounded_pressure_controller
 from tsc_env.controllers.policies import (
     MaxPressurePolicy,
@@ -35,7 +32,7 @@ from tsc_env.controllers.policies import (
 )
 from tsc_env.controllers.registry import Controller, register_controller
 from tsc_env.plan import SignalPlan
-from tsc_env.plan.schedule import SCHEDULE_FORMAT, PlanSchedule
+from tsc_env.plan.schedule import PlanSchedule, is_schedule_file
 
 BASELINES = ("current", "webster", "max-pressure", "actuated", "random")
 """The baselines ``tsc bench`` runs by default."""
@@ -125,21 +122,13 @@ def _random(arg: str | None) -> Controller:
 def _plan(path: str | None) -> Controller:
     if not path:
         raise ValueError("controller 'plan' needs a plan JSON file: plan:PATH")
-    if _is_schedule(path):  # a time-of-day schedule runs as a fixed-time controller
+    if is_schedule_file(path):  # a time-of-day schedule runs as a fixed-time controller
         schedule = PlanSchedule.load(path)
         kwargs = schedule_env_kwargs(schedule)
         return Controller(f"plan:{path}", plan=lambda sc: kwargs["plan"],
                           make_policy=lambda env: ScheduledPlanPolicy(schedule, env),
                           env_kwargs={k: v for k, v in kwargs.items() if k != "plan"})
     return Controller(f"plan:{path}", plan=lambda sc: SignalPlan.load(path))
-
-
-def _is_schedule(path: str) -> bool:
-    try:
-        head = json.loads(Path(path).read_text())
-    except (OSError, ValueError, UnicodeDecodeError):
-        return False  # SignalPlan.load says what is wrong with it
-    return isinstance(head, dict) and head.get("format") == SCHEDULE_FORMAT
 
 
 _plan.usage = "plan:PATH"

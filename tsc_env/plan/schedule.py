@@ -39,7 +39,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from tsc_env.plan.errors import PlanError
-from tsc_env.plan.model import SignalPlan, _is_whole
+from tsc_env.plan.model import SignalPlan, _check_keys, _is_whole
 from tsc_env.plan.sumo_xml import additional_file, tl_logic_elements
 from tsc_env.util import atomic_write_text, short_repr
 
@@ -105,18 +105,16 @@ class PlanSchedule:
         if data.get("format") != SCHEDULE_FORMAT:
             raise PlanError(f"field 'format' is {short_repr(data.get('format'))}; expected "
                             f"{SCHEDULE_FORMAT!r}")
-        unknown = set(data) - set(_SCHEDULE_KEYS)
-        if unknown:
-            raise PlanError(f"schedule: unknown fields {sorted(unknown)}; valid: "
-                            f"{list(_SCHEDULE_KEYS)}")
-        periods = data.get("periods")
+        _check_keys(data, _SCHEDULE_KEYS, "schedule", optional=("metadata",))
+        periods = data["periods"]
         if not isinstance(periods, list) or not periods:
             raise PlanError("field 'periods' must be a non-empty list of {start_s, plan}")
         out = []
         for k, p in enumerate(periods):
-            if not isinstance(p, Mapping) or set(p) != set(_PERIOD_KEYS):
-                raise PlanError(f"period {k}: expected the fields {list(_PERIOD_KEYS)}, got "
+            if not isinstance(p, Mapping):
+                raise PlanError(f"period {k}: expected an object {{start_s, plan}}, got "
                                 f"{short_repr(p)}")
+            _check_keys(p, _PERIOD_KEYS, f"period {k}")
             try:
                 plan = SignalPlan.from_dict(p["plan"])
             except PlanError as err:
@@ -244,6 +242,16 @@ class PlanSchedule:
         """Write :meth:`to_sumo_additional` to ``path`` atomically."""
         return atomic_write_text(path, self.to_sumo_additional(decision_times_s, decision_s,
                                                                begin_s, end_s))
+
+
+def is_schedule_file(path: str | os.PathLike) -> bool:
+    """Whether ``path`` holds a schedule's JSON (by its ``format``); an unreadable file is no
+    schedule (:meth:`SignalPlan.load` then says what is wrong with it)."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, ValueError, UnicodeDecodeError, RecursionError):
+        return False
+    return isinstance(data, dict) and data.get("format") == SCHEDULE_FORMAT
 
 
 def load_plan_or_schedule(text: str) -> SignalPlan | PlanSchedule:
