@@ -582,6 +582,27 @@ def test_batch_augmentation(loaded):
         assert sorted(seen[t]) == list(range(1, expected[t] + 1))
 
 
+def test_batch_augmentation_as_a_replay_transform_writes_the_expansion(loaded):
+    """BA's inverse pass runs on extend: the buffer stores the originals and their shifts,
+    exactly what expand() gives, count() sizes the storage, and sampling returns stored rows."""
+    ds, tr, st = loaded
+    ba = BatchAugmentation(ds.spec.delta_s, steps=st)
+    want = BatchAugmentation(ds.spec.delta_s).expand(tr, st)
+    assert ba.count(tr) == want.batch_size[0] > tr.batch_size[0]
+    rb = ds.as_replay_buffer(5, transitions=tr, transform=ba, seed=0,
+                             storage_size=ba.count(tr))
+    assert len(rb) == want.batch_size[0] and ba.factor == want.batch_size[0] / tr.batch_size[0]
+    assert (rb.storage[:].exclude("index") == want).all()
+    b = rb.sample()
+    assert (b.exclude("index") == want[b["index"]]).all()
+    # a storage too small for what the transform writes is refused (never wrapped round)
+    with pytest.raises(ValueError, match="storage_size"):
+        ds.as_replay_buffer(5, transitions=tr, transform=BatchAugmentation(ds.spec.delta_s,
+                                                                           steps=st))
+    with pytest.raises(ValueError, match="steps table"):
+        BatchAugmentation(ds.spec.delta_s).inv(tr)
+
+
 def test_batch_augmentation_without_first_green_steps_is_identity(loaded):
     ds, tr, st = loaded
     st = st.clone()

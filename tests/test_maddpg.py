@@ -59,14 +59,14 @@ def test_targets_and_value_loss_match_a_direct_computation():
     out = loss(td)
     nxt = td["next", "agents", "observation"]
     with loss.target_actor_network_params.to_module(loss.actor_network):
-        a_next = loss.actor_network(nxt)
+        a_next = loss.actor_network.module(nxt)
     with loss.target_value_network_params.to_module(loss.value_network):
-        q_next = loss.value_network(nxt, a_next)
+        q_next = loss.value_network.module(nxt, a_next)
     done = td["next", "done"].float()
     y = td["next", "agents", "reward"].squeeze(-1) / 10.0 + 0.9 * (1 - done) * q_next
     torch.testing.assert_close(loss.targets(td), y)
     with loss.value_network_params.to_module(loss.value_network):
-        q = loss.value_network(td["agents", "observation"], td["agents", "action"])
+        q = loss.value_network.module(td["agents", "observation"], td["agents", "action"])
     torch.testing.assert_close(out["loss_value"], ((q - y) ** 2).mean())
 
 
@@ -77,7 +77,7 @@ def test_actor_gradient_of_agent_i_flows_only_through_its_own_action():
     obs, act = td["agents", "observation"], td["agents", "action"]
     grads = {k: v.grad.clone() for k, v in loss.actor_network_params.items(True, True)
              if v.grad is not None}
-    assert any(k[0] == "nets" for k in grads)
+    assert any(k[:2] == ("module", "nets") for k in grads)
     assert all(v.grad is None or v.grad.abs().sum() == 0
                for v in loss.value_network_params.values(True, True))  # critics untouched
     for i in range(N):
@@ -92,9 +92,9 @@ def test_actor_gradient_of_agent_i_flows_only_through_its_own_action():
         # the full loss's gradient on actor i equals term i's alone: no other agent's term
         # reaches actor i, and term i reaches no other actor
         for key, g in params.items(True, True):
-            if key[0] != "nets":
+            if key[:2] != ("module", "nets"):  # the loss wraps the actors in a TensorDictModule
                 continue
-            if key[1] == str(i):
+            if key[2] == str(i):
                 torch.testing.assert_close(grads[key], g.grad)
             else:
                 assert g.grad is None or g.grad.abs().sum() == 0
@@ -410,8 +410,13 @@ def test_trainer_feeds_qbar_the_phase_start_states(small_dataset, tmp_path):
             for g in range(1, p.n_greens):
                 k = int(ps[t, j, g])
                 assert green[k] == g and (green[start:k] != g).all()
+    # a sampled batch carries the recorded joint state at each of those steps (the replay
+    # buffer's PhaseStartStates transform), what the loss hands Q-bar
+    b = trainer.replay.sample()
+    torch.testing.assert_close(b["agents", "phase_start_observation"],
+                               st["agents", "observation"][ps[b["index"]]])
     # c_i from the noiseless episodes only (0 s from the current plan), not the noisy ones
-    near = (tr["agents", "action"] - trainer.actors.base).abs().flatten(1).amax(1) == 0
+    near = (tr["agents", "action"] - trainer.actor.base).abs().flatten(1).amax(1) == 0
     assert 0 < int(near.sum()) < tr.batch_size[0] and trainer.src_fit_rows == int(near.sum())
     want = SurrogateRewardClipping.fit(tr["next", "agents", "reward"][near], "median")
     torch.testing.assert_close(trainer.src.clip, want.clip)
@@ -419,7 +424,7 @@ def test_trainer_feeds_qbar_the_phase_start_states(small_dataset, tmp_path):
     rows = truncated_value_targets(tr, st, trainer.spec.n_greens)
     own = trainer.src.surrogate(rows["agents", "target_local"][..., None],
                                 rows["agents", "target_global"][..., None]).squeeze(-1)
-    torch.testing.assert_close(trainer.tv_rows["target"], own)
+    torch.testing.assert_close(trainer.tv_replay.storage[:]["agents", "target"], own)
     assert not torch.allclose(own[:, 1:], trainer.src.surrogate(
         rows["agents", "target_local"][..., None],
         rows["agents", "target_global"][:, :1]).squeeze(-1)[:, 1:])
@@ -436,8 +441,10 @@ def test_checkpoints_older_than_the_new_fields_resume_as_they_were_trained(small
     def age(out):  # remove the new fields (and buffers) from the checkpoint, as one written
         ck = torch.load(out / "checkpoint.pt", weights_only=True)  # before them
         ck["config"] = {k: v for k, v in ck["config"].items() if k not in new}
-        ck["loss"] = {k: v for k, v in ck["loss"].items()
+        # and the networks' names before the loss wrapped them in TensorDictModules
+        ck["loss"] = {k.replace("_params.module.", "_params."): v for k, v in ck["loss"].items()
                       if "action_norm" not in k and ".dev_" not in k}
+        assert not any(".module." in k for k in ck["loss"])
         torch.save(ck, out / "checkpoint.pt")
 
     # what runs before the new fields were trained with (whatever today's defaults are)

@@ -149,12 +149,12 @@ def test_critics_see_deviations_in_the_chosen_units(tmp_path, request):
                             critic_action=mode, bounded_projection="exact")
         t = OfflineTrainer(root, plan, cfg, tmp_path / mode)
         assert np.isfinite(t.train()[-1]["loss_value"])
-        base = t.actors.base
+        base = t.actor.base
         seen[mode] = t.action_norm(base + 5.0 * (base > 0))  # every real green + 5 s
     real = (seen["deviation"] != 0)
     torch.testing.assert_close(seen["deviation"][real], torch.ones(int(real.sum())))
     scale = max(max(p.max_green_s) for p in plan)  # a / the largest maximum green
-    torch.testing.assert_close(seen["max_green"][real] * scale, (t.actors.base + 5.0)[real])
+    torch.testing.assert_close(seen["max_green"][real] * scale, (t.actor.base + 5.0)[real])
     assert torch.all(seen["standardize"][~real] == 0)
     with pytest.raises(ValueError, match="critic_action"):
         OfflineConfig(critic_action="seconds")

@@ -20,6 +20,7 @@ two tables in a chunk (keys, shapes, padding) is :mod:`tsc_algos.data.tables`'.
 from __future__ import annotations
 
 import json
+import logging
 import os
 import shutil
 import tempfile
@@ -211,17 +212,37 @@ class OfflineDataset:
 
     # -- replay buffer -----------------------------------------------------------------------
     def as_replay_buffer(self, batch_size: int, transitions: TensorDict | None = None,
-                         transform=None, seed: int | None = None):
-        """The transitions in a TorchRL ``TensorDictReplayBuffer`` (uniform sampling)."""
+                         transform=None, seed: int | None = None,
+                         generator: torch.Generator | None = None,
+                         storage_size: int | None = None):
+        """The transitions in a TorchRL ``TensorDictReplayBuffer`` (uniform sampling).
+
+        ``transform`` runs its inverse pass on the transitions as they are written (batch
+        augmentation adds rows there) and its forward pass on every sampled batch (surrogate
+        reward clipping). ``storage_size``: the rows stored after that inverse pass (default:
+        as many as ``transitions`` has). ``generator`` (or a new one from ``seed``) draws the
+        minibatch indices: ``torch.randint(rows, (batch_size,), generator=generator)``.
+        """
         from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
         from torchrl.data.replay_buffers.samplers import RandomSampler
 
         data = transitions if transitions is not None else self.load()[0]
-        gen = torch.Generator().manual_seed(seed) if seed is not None else None
-        rb = TensorDictReplayBuffer(storage=LazyTensorStorage(data.batch_size[0]),
-                                    sampler=RandomSampler(), batch_size=batch_size,
-                                    transform=transform, generator=gen)
-        rb.extend(data)
+        if generator is None and seed is not None:
+            generator = torch.Generator().manual_seed(seed)
+        size = storage_size or data.batch_size[0]
+        rb = TensorDictReplayBuffer(storage=LazyTensorStorage(size), sampler=RandomSampler(),
+                                    batch_size=batch_size, transform=transform,
+                                    generator=generator)
+        log = logging.getLogger("torchrl")  # its storage announces every allocation at INFO
+        level = log.level
+        log.setLevel(max(level, logging.WARNING))
+        try:
+            written = rb.extend(data).shape[0]
+        finally:
+            log.setLevel(level)
+        if written > size:  # the writer went round and overwrote rows
+            raise ValueError(f"storage_size={size} holds fewer rows than the transform wrote "
+                             f"({written})")
         return rb
 
     # -- merging and splitting ---------------------------------------------------------------

@@ -4,7 +4,8 @@ value targets (sections "batch augmentation" and "surrogate reward clipping").
 - :class:`SurrogateRewardClipping` is a TorchRL ``Transform`` for the replay buffer:
   ``r''_i = alpha * r_g + (1 - alpha) * min(r_i, c_i)``, with ``c_i`` a quantile (median or third
   quartile) of agent i's local rewards in the dataset.
-- :class:`BatchAugmentation` expands stored transitions at write time: from a cycle's trace, the
+- :class:`BatchAugmentation` (a replay transform whose inverse pass runs when data is written)
+  expands stored transitions: from a cycle's trace, the
   cycle that starts at sampling step k while *every* intersection is still in its first green is a
   valid shorter transition: state = the trace's state at k, every first green shortened by
   k * delta_s (so the shared cycle becomes C - k delta_s for all), the same next state, and the
@@ -14,7 +15,9 @@ value targets (sections "batch augmentation" and "surrogate reward clipping").
   agent j, the phase code i of agent j at s and the target ``mean of the per-step rewards from s to
   the end of phase i`` (phase i = green i and the transition after it), the paper's Q-bar_i.
 - :func:`phase_start_steps` gives, per cycle, agent and phase, the trace step where that phase
-  starts: the paper's phase-start states ``s'_i`` at which the critic's target evaluates Q-bar_i.
+  starts: the paper's phase-start states ``s'_i`` at which the critic's target evaluates Q-bar_i;
+  :class:`PhaseStartStates` is the replay transform that writes those steps with the data and
+  gathers the states into each sampled batch.
 - :func:`episodes_near_plan` selects the episodes that stayed near a plan (SRC's ``near_base``
   fit of ``c_i``).
 """
@@ -22,7 +25,6 @@ value targets (sections "batch augmentation" and "surrogate reward clipping").
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -110,16 +112,46 @@ def episodes_near_plan(transitions: TensorDictBase, greens: torch.Tensor,
 
 # -- batch augmentation ---------------------------------------------------------------------------
 
-@dataclass
-class BatchAugmentation:
+class BatchAugmentation(Transform):
     """Expand transitions with the shorter cycles their traces contain (module docstring).
 
-    ``expand(transitions, steps)`` returns the original transitions followed by the augmented
-    ones, with ``("augment_k",)`` = k (0 for originals) and ``factor`` = new size / old size.
+    A TorchRL ``Transform`` for the replay buffer, applied when data is *written*: its inverse
+    pass, which ``ReplayBuffer.extend`` runs, returns the original transitions followed by the
+    augmented ones (more rows than it got), with ``("augment_k",)`` = k (0 for originals);
+    sampling leaves the stored rows as they are. ``steps`` is the dataset's steps table, where
+    the cycles' traces are. ``factor`` = new size / old size of the last expansion.
+    ``expand(transitions, steps)`` is the same expansion called directly.
     """
 
-    delta_s: int
-    factor: float = 1.0
+    def __init__(self, delta_s: int, steps: TensorDictBase | None = None):
+        super().__init__()
+        self.delta_s = delta_s
+        self.steps = steps
+        self.factor = 1.0
+
+    def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:
+        if self.steps is None:
+            raise ValueError("BatchAugmentation needs the dataset's steps table (steps=...) to "
+                             "expand transitions when they are written")
+        return self.expand(tensordict, self.steps)
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        return tensordict
+
+    _call = forward
+
+    def count(self, transitions: TensorDictBase, steps: TensorDictBase | None = None) -> int:
+        """Rows :meth:`expand` returns for ``transitions`` (the originals and their shifts)."""
+        steps = self.steps if steps is None else steps
+        first = (steps["agents", "green"] == 0).all(-1).numpy()         # [S] all in green 0
+        run = np.zeros(first.shape[0] + 1, dtype=np.int64)  # consecutive such steps from s on
+        for s in range(first.shape[0] - 1, -1, -1):
+            run[s] = run[s + 1] + 1 if first[s] else 0
+        start = transitions["trace", "start"].reshape(-1).numpy()
+        length = transitions["trace", "length"].reshape(-1).numpy()
+        # starts(): k = 1 .. length - 1 while steps start .. start + k are all in green 0
+        shifts = np.clip(np.minimum(run[start], length) - 1, 0, None)
+        return int(transitions.batch_size[0] + shifts.sum())
 
     def starts(self, tr: TensorDictBase, st: TensorDictBase, t: int) -> list[int]:
         """Sampling steps k >= 1 where every agent is still in its first green."""
@@ -273,3 +305,32 @@ def phase_start_steps(transitions: TensorDictBase, steps: TensorDictBase,
             out[lo:lo + 2048, :, p] = torch.where(p < n[None], s0[:, None] + k, s0[:, None])
         out[lo:lo + 2048, :, 0] = s0[:, None]
     return out
+
+
+class PhaseStartStates(Transform):
+    """The paper's phase-start states ``s'_p`` for the critic's target, as a replay transform.
+
+    Written with the data (the inverse pass ``ReplayBuffer.extend`` runs, after batch
+    augmentation when both are composed): ``step_key`` [T, N, P], the steps-table row where
+    phase p of agent j starts in each cycle's trace (:func:`phase_start_steps`). Sampled
+    (forward): ``out_key`` [B, N, P, N, D], the recorded joint observation at those rows, so a
+    batch carries the states Q-bar is evaluated at.
+    """
+
+    def __init__(self, steps: TensorDictBase, n_greens: Sequence[int],
+                 step_key=("agents", "phase_start_step"),
+                 out_key=("agents", "phase_start_observation")):
+        super().__init__()
+        self.steps, self.n_greens = steps, list(n_greens)
+        self.step_obs = steps["agents", "observation"]
+        self.step_key, self.out_key = step_key, out_key
+
+    def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:
+        tensordict.set(self.step_key, phase_start_steps(tensordict, self.steps, self.n_greens))
+        return tensordict
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        tensordict.set(self.out_key, self.step_obs[tensordict.get(self.step_key)])
+        return tensordict
+
+    _call = forward

@@ -1,5 +1,9 @@
 """Offline MADDPG as TorchRL losses: ``OfflineMADDPGLoss`` and ``TruncatedValueLoss``.
 
+The actors and critics are ``TensorDictModule`` s (plain networks are wrapped with the keys of
+``_AcceptedKeys``: observation -> action, (observation, action) -> state_action_value), made
+functional by ``LossModule.convert_to_functional`` with target parameters.
+
 Critic of agent i (centralized), with target networks (TorchRL ``SoftUpdate``)::
 
     y_i = r_i / scale + gamma * (1 - done) * Q'_i(s', mu'(s'))
@@ -42,7 +46,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import torch
-from tensordict import TensorDict, TensorDictBase, TensorDictParams
+from tensordict import NestedKey, TensorDict, TensorDictBase, TensorDictParams
+from tensordict.nn import TensorDictModule
 from torch import nn
 from torchrl.objectives import LossModule
 
@@ -54,27 +59,34 @@ class OfflineMADDPGLoss(LossModule):
 
     @dataclass
     class _AcceptedKeys:
-        """Configurable keys (``loss.set_keys(reward=("next", "agents", "reward_src"))``)."""
+        """Configurable keys (``loss.set_keys(reward=("next", "agents", "reward_src"))``).
 
-        observation: tuple = ("agents", "observation")
-        action: tuple = ("agents", "action")
-        next_observation: tuple = ("next", "agents", "observation")
-        reward: tuple = ("next", "agents", "reward")
-        done: tuple = ("next", "done")
-        phase_start_observation: tuple = ("agents", "phase_start_observation")
+        ``reward`` is per agent ([B, N, 1]) or one global reward for all ([B, 1]).
+        ``observation`` / ``action`` / ``state_action_value`` are also the keys the actor and
+        critic ``TensorDictModule`` s read and write when the loss wraps plain networks.
+        """
+
+        observation: NestedKey = ("agents", "observation")
+        action: NestedKey = ("agents", "action")
+        state_action_value: NestedKey = ("agents", "state_action_value")
+        next_observation: NestedKey = ("next", "agents", "observation")
+        reward: NestedKey = ("next", "agents", "reward")
+        done: NestedKey = ("next", "done")
+        phase_start_observation: NestedKey = ("agents", "phase_start_observation")
 
     default_keys = _AcceptedKeys
     tensor_keys: _AcceptedKeys
     ACTOR_LOSSES = ("loss_actor", "loss_mean_deviation", "loss_deviation", "loss_bc")
     TV_WEIGHTS = ("base", "paper", "action")
-    actor_network: Actors
+    actor_network: TensorDictModule
     actor_network_params: TensorDictParams
     target_actor_network_params: TensorDictParams
-    value_network: CentralCritics
+    value_network: TensorDictModule
     value_network_params: TensorDictParams
     target_value_network_params: TensorDictParams
 
-    def __init__(self, actors: Actors, critics: CentralCritics, *, gamma: float = 0.9,
+    def __init__(self, actors: Actors | TensorDictModule, critics: CentralCritics |
+                 TensorDictModule, *, gamma: float = 0.9,
                  reward_scale: float = 1.0, truncated_values: TruncatedValueNet | None = None,
                  lost_time_after_green: torch.Tensor | None = None,
                  phase_weights: torch.Tensor | None = None,
@@ -82,6 +94,13 @@ class OfflineMADDPGLoss(LossModule):
                  base_cycle_s: torch.Tensor | None = None, qbar_at_phase_starts: bool = False,
                  deviation_penalty: float = 0.0, bc_weight: float = 0.0):
         super().__init__()
+        keys = self._AcceptedKeys()
+        if not isinstance(actors, TensorDictModule):  # obs [.., N, D] -> greens [.., N, P]
+            actors = TensorDictModule(actors, in_keys=[keys.observation],
+                                      out_keys=[keys.action])
+        if not isinstance(critics, TensorDictModule):  # (obs, greens) -> Q [.., N]
+            critics = TensorDictModule(critics, in_keys=[keys.observation, keys.action],
+                                       out_keys=[keys.state_action_value])
         for name, w in (("mean_deviation_weight", mean_deviation_weight),
                         ("deviation_penalty", deviation_penalty), ("bc_weight", bc_weight)):
             if w < 0:
@@ -127,14 +146,20 @@ class OfflineMADDPGLoss(LossModule):
 
     # -- pieces (public for tests) -----------------------------------------------------------
     def actions(self, obs: torch.Tensor, target: bool = False) -> torch.Tensor:
+        """All agents' greens [B, N, P] by the actor module (or its target parameters)."""
+        actor = self.actor_network
+        td = TensorDict({actor.in_keys[0]: obs}, batch_size=obs.shape[:-2])
         params = self.target_actor_network_params if target else self.actor_network_params
-        with params.to_module(self.actor_network):
-            return self.actor_network(obs)
+        with params.to_module(actor):
+            return actor(td).get(actor.out_keys[0])
 
     def q_values(self, obs: torch.Tensor, action: torch.Tensor, target: bool = False):
+        """Every agent's Q [B, N] by the critic module (or its target parameters)."""
+        critic = self.value_network
+        td = TensorDict(dict(zip(critic.in_keys, (obs, action))), batch_size=obs.shape[:-2])
         params = self.target_value_network_params if target else self.value_network_params
-        with params.to_module(self.value_network):
-            return self.value_network(obs, action)
+        with params.to_module(critic):
+            return critic(td).get(critic.out_keys[0])
 
     def tv_phase_weights(self, td: TensorDictBase) -> torch.Tensor:
         """w [B, N, P] of the truncated values in the critic's reward (module docstring)."""
@@ -162,7 +187,10 @@ class OfflineMADDPGLoss(LossModule):
     def cycle_reward(self, td: TensorDictBase) -> torch.Tensor:
         """r_i per agent [B, N]: from the data, or from the truncated value net."""
         if self.truncated_values is None:
-            return td.get(self.tensor_keys.reward).squeeze(-1)
+            r = td.get(self.tensor_keys.reward)
+            if r.ndim == 2:  # one global reward [B, 1]: every agent's
+                return r.expand(-1, td.get(self.tensor_keys.action).shape[-2])
+            return r.squeeze(-1)
         act = td.get(self.tensor_keys.action)
         B, N, P = act.shape
         w = self.tv_phase_weights(td)                                         # [B, N, P]
@@ -189,11 +217,11 @@ class OfflineMADDPGLoss(LossModule):
         q = self.q_values(obs, act)
         loss_value = ((q - y) ** 2).mean()
 
-        # actor: agent i's own action from its policy, the others' from the dataset
+        # actor: agent i's own action from its policy, the others' from the dataset; agent i's
+        # Q alone by its critic (CentralCritics.agent: one network, not all N, per agent)
         N = act.shape[-2]
         q_dev = []
-        with self.actor_network_params.to_module(self.actor_network):
-            mine = [self.actor_network.agent_action(obs, i) for i in range(N)]
+        mine = self.actions(obs).unbind(-2)
         with self.value_network_params.detach().to_module(self.value_network):
             for i in range(N):
                 a_i = act.clone()

@@ -1,13 +1,17 @@
 """Training offline MADDPG from a dataset only, top to bottom.
 
-1. load the dataset; with ``ba`` expand it by batch augmentation (write time);
-2. choose the reward: the global reward (cooperative MADDPG), or with ``src`` the surrogate
-   ``alpha r_g + (1 - alpha) min(r_i, c_i)`` (a replay-buffer transform, c_i fitted here);
-3. build actors (bounded around the base plan with ``bounded``, else over the bounds), centralized
-   critics and, with ``tv``, the phase-coded truncated value net and its loss;
-4. gradient steps on uniform minibatches; target networks by TorchRL's ``SoftUpdate``;
-5. every ``eval_every`` steps: export the actors as a plain policy, checkpoint atomically, and (when
-   asked) evaluate the policy in the simulator in a *separate* process on held-out seeds.
+1. data: the dataset's transitions in a TorchRL replay buffer whose transforms are the paper's
+   data components: batch augmentation (``ba``) runs when the data is written and adds the
+   shorter cycles; surrogate reward clipping (``src``, ``alpha r_g + (1 - alpha) min(r_i,
+   c_i)``, c_i fitted here) and, with ``tv``, the phase-start states run on every sampled
+   batch; Q-bar's regression rows in a second buffer;
+2. modules: actors (bounded around the base plan with ``bounded``, else over the bounds) and
+   centralized critics as ``TensorDictModule`` s, and with ``tv`` the phase-coded Q-bar;
+3. losses: :class:`~tsc_algos.maddpg.loss.OfflineMADDPGLoss` (and ``TruncatedValueLoss``),
+   target networks by TorchRL's ``SoftUpdate``, Adam;
+4. loop: gradient steps on uniform minibatches; every ``eval_every`` steps export the actors as
+   a plain policy, checkpoint atomically, and (when asked) evaluate the policy in the simulator
+   in a *separate* process.
 
 No simulator is started in the training process.
 """
@@ -22,14 +26,17 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from tensordict import TensorDict
+from tensordict.nn import TensorDictModule
+from torchrl.envs.transforms import Compose
 from torchrl.objectives import SoftUpdate
 
 from tsc_algos.data.dataset import OfflineDataset
 from tsc_algos.data.transforms import (
     BatchAugmentation,
+    PhaseStartStates,
     SurrogateRewardClipping,
     episodes_near_plan,
-    phase_start_steps,
     truncated_value_regression_targets,
     truncated_value_targets,
 )
@@ -204,12 +211,31 @@ def _padded(plan: SignalPlan, values: Callable, P: int) -> torch.Tensor:
     return out
 
 
+_NETWORK_PARAMS = ("actor_network_params.", "target_actor_network_params.",
+                   "value_network_params.", "target_value_network_params.")
+
+
+def _module_key(key: str) -> str:
+    """A loss state-dict key as the TensorDictModule-wrapped networks name it: checkpoints
+    written before the wrapping lack the ``module.`` level."""
+    for prefix in _NETWORK_PARAMS:
+        if key.startswith(prefix) and not key.startswith(prefix + "module."):
+            return prefix + "module." + key[len(prefix):]
+    return key
+
+
 def _field_default(f):
     return f.default_factory() if f.default_factory is not MISSING else f.default
 
 
 class OfflineTrainer:
-    """See the module docstring. ``evaluate_fn(policy_path, seeds) -> waiting`` is optional."""
+    """See the module docstring. ``evaluate_fn(policy_path, seeds) -> waiting`` is optional.
+
+    Built in three steps, each a method: :meth:`_build_data` (the replay buffers and their
+    transforms), :meth:`_build_modules` (actors, critics, Q-bar as ``TensorDictModule`` s where
+    the loss reads them) and :meth:`_build_losses` (losses, target updater, optimizers); then
+    :meth:`train` loops over :meth:`step`.
+    """
 
     def __init__(self, dataset: str | os.PathLike | OfflineDataset, base_plan: SignalPlan,
                  config: OfflineConfig, out_dir: str | os.PathLike,
@@ -226,98 +252,134 @@ class OfflineTrainer:
             raise ValueError(f"dataset agents {ds.spec.agents} differ from the base plan's "
                              f"{base_plan.tls_ids}")
         self.spec = ds.spec
+        # the minibatch draws of both buffers, in this order per step (checkpointed)
+        self.gen = torch.Generator().manual_seed(config.seed)
+        self._build_data(ds)
+        self._build_modules()
+        self._build_losses()
+        self.state = TrainState()
+        self._resume()
+
+    # -- 1. data -----------------------------------------------------------------------------
+    def _build_data(self, ds: OfflineDataset) -> None:
+        """The transitions in a TorchRL replay buffer, one data path for every component:
+        written through batch augmentation (``ba``: more rows) and the phase-start steps
+        (``tv``), sampled through surrogate reward clipping (``src``) and the phase-start
+        states; with ``tv`` a second buffer of Q-bar's regression rows."""
+        cfg = self.config
         tr, st = ds.load()
-        original = tr
-        if config.has("ba"):
-            ba = BatchAugmentation(ds.spec.delta_s)
-            tr = ba.expand(tr, st)
-            self.augmentation_factor = ba.factor
-        else:
-            self.augmentation_factor = 1.0
-        N, P, D = len(ds.spec.agents), ds.spec.max_greens, ds.spec.max_obs
-        # the reward every agent's critic learns
-        r_glob = tr["next", "reward"].reshape(-1, 1, 1).expand(-1, N, 1)
-        tr["next", "agents", "reward_global"] = r_glob.clone()
-        base_greens = _padded(base_plan, lambda p: p.greens_s, P)
-        if config.has("src"):
+        self.recorded = tr  # as recorded: c_i, action statistics and Q-bar rows are fitted here
+        P = ds.spec.max_greens
+        self.base_greens = _padded(self.base_plan, lambda p: p.greens_s, P)
+        self.src = None
+        self.reward_key = ("next", "reward")  # cooperative MADDPG: the global reward for all
+        if cfg.has("src"):
             near = None
-            if config.src_fit == "near_base":
-                near, dist = episodes_near_plan(original, base_greens, config.src_near_s)
+            if cfg.src_fit == "near_base":
+                near, dist = episodes_near_plan(tr, self.base_greens, cfg.src_near_s)
                 if not bool(near.any()):
                     raise ValueError(f"src_fit='near_base': no episode within src_near_s="
-                                     f"{config.src_near_s} s of the base plan (nearest: "
+                                     f"{cfg.src_near_s} s of the base plan (nearest: "
                                      f"{float(dist.min()):.1f} s)")
-            self.src_fit_rows = int(original.batch_size[0] if near is None else near.sum())
-            self.src = SurrogateRewardClipping.fit(original["next", "agents", "reward"],
-                                                   config.src_quantile, config.src_alpha,
-                                                   where=near)
-            tr = self.src(tr)
-            reward_key = ("next", "agents", "reward_src")
-        else:
-            self.src = None
-            reward_key = ("next", "agents", "reward_global")
-        rewards = tr.get(reward_key)
+            self.src_fit_rows = int(tr.batch_size[0] if near is None else near.sum())
+            self.src = SurrogateRewardClipping.fit(tr["next", "agents", "reward"],
+                                                   cfg.src_quantile, cfg.src_alpha, where=near)
+            self.reward_key = self.src.out_key
+        ba = BatchAugmentation(ds.spec.delta_s, steps=st) if cfg.has("ba") else None
+        phase = (PhaseStartStates(st, ds.spec.n_greens)
+                 if cfg.has("tv") and cfg.tv_states == "phase_start" else None)
+        # a Compose runs its inverse passes (on extend) right to left: augmentation first, then
+        # the phase starts of every (augmented) row; its forward passes (on sample) left to right
+        parts = [t for t in (self.src, phase, ba) if t is not None]
+        self.replay = ds.as_replay_buffer(
+            cfg.batch_size, transitions=tr, transform=Compose(*parts) if parts else None,
+            generator=self.gen, storage_size=ba.count(tr) if ba else None)
+        self.augmentation_factor = ba.factor if ba else 1.0
+        stored = self.data
+        if self.src is not None:
+            rewards = self.src(stored.select(*self.src.in_keys).clone()).get(self.reward_key)
+        else:  # each agent's critic learns the global reward: its statistics over [T, N]
+            N = len(ds.spec.agents)
+            rewards = stored.get(self.reward_key).reshape(-1, 1, 1).expand(-1, N, 1)
         self.reward_scale = float(rewards.std().clamp_min(1e-3))
-        self.data = tr
-        obs = torch.cat([tr["agents", "observation"], tr["next", "agents", "observation"]])
-        mask = (last_greens_mask(ds.spec.obs_dims, ds.spec.n_greens, D, ds.spec.observation)
-                if config.mask_last_greens else None)
-        obs_norm = Normalizer(obs.mean(0), obs.std(0), mask)
+        obs = torch.cat([stored["agents", "observation"], stored["next", "agents", "observation"]])
+        mask = (last_greens_mask(ds.spec.obs_dims, ds.spec.n_greens, ds.spec.max_obs,
+                                 ds.spec.observation) if cfg.mask_last_greens else None)
+        self.obs_norm = Normalizer(obs.mean(0), obs.std(0), mask)
+        self.tv_replay = None
+        if cfg.has("tv"):
+            rows = truncated_value_targets(tr, st, ds.spec.n_greens)
+            # each agent's own target (with SRC its own clipped surrogate of its segment)
+            target = truncated_value_regression_targets(rows, self.src)
+            M, N = rows["agents", "phase"].shape
+            tv_rows = TensorDict({"agents": TensorDict({
+                "observation": st["agents", "observation"][rows["step"]],
+                "action": tr["agents", "action"][rows["transition"]],
+                "phase": rows["agents", "phase"], "target": target}, batch_size=[M, N])},
+                batch_size=[M])
+            self.tv_replay = ds.as_replay_buffer(cfg.batch_size, transitions=tv_rows,
+                                                 generator=self.gen)
 
-        n_greens = list(ds.spec.n_greens)
-        lo_g = _padded(base_plan, lambda p: p.min_green_s, P)
-        hi_g = _padded(base_plan, lambda p: p.max_green_s, P)
-        if config.has("bounded"):
-            self.actors = BoundedActors(ds.spec.obs_dims, n_greens, obs_norm, base_greens,
-                                        config.delta_s, projection=config.bounded_projection,
-                                        min_greens=lo_g, max_greens=hi_g)
+    @property
+    def data(self) -> TensorDict:
+        """The transitions as stored in the replay buffer (after the write-time transforms)."""
+        return self.replay.storage[:]
+
+    # -- 2. modules --------------------------------------------------------------------------
+    def _build_modules(self) -> None:
+        cfg, spec, plan = self.config, self.spec, self.base_plan
+        N, P, D = len(spec.agents), spec.max_greens, spec.max_obs
+        n_greens = list(spec.n_greens)
+        lo_g = _padded(plan, lambda p: p.min_green_s, P)
+        hi_g = _padded(plan, lambda p: p.max_green_s, P)
+        if cfg.has("bounded"):
+            actors = BoundedActors(spec.obs_dims, n_greens, self.obs_norm, self.base_greens,
+                                   cfg.delta_s, projection=cfg.bounded_projection,
+                                   min_greens=lo_g, max_greens=hi_g)
         else:
-            self.actors = UnboundedActors(ds.spec.obs_dims, n_greens, obs_norm, lo_g, hi_g)
-        scale = float(max(max(p.max_green_s) for p in base_plan))
+            actors = UnboundedActors(spec.obs_dims, n_greens, self.obs_norm, lo_g, hi_g)
+        scale = float(max(max(p.max_green_s) for p in plan))
         real = torch.zeros(N, P, dtype=torch.bool)  # the real (not padded) greens
         for j, n in enumerate(n_greens):
             real[j, :n] = True
-        self.action_norm = self._action_norm(config, original["agents", "action"], base_greens,
-                                             lo_g, hi_g, real, scale)
-        critics = CentralCritics(N, D, P, obs_norm, scale, action_norm=self.action_norm)
-        self.tv_net = (TruncatedValueNet(N, D, P, obs_norm, scale, action_norm=self.action_norm)
-                       if config.has("tv") else None)
-        self.loss = OfflineMADDPGLoss(self.actors, critics, gamma=config.gamma,
+        self.action_norm = self._action_norm(cfg, self.recorded["agents", "action"],
+                                             self.base_greens, lo_g, hi_g, real, scale)
+        keys = OfflineMADDPGLoss._AcceptedKeys()
+        self.actor = TensorDictModule(actors, in_keys=[keys.observation], out_keys=[keys.action])
+        self.critic = TensorDictModule(
+            CentralCritics(N, D, P, self.obs_norm, scale, action_norm=self.action_norm),
+            in_keys=[keys.observation, keys.action], out_keys=[keys.state_action_value])
+        self.tv_net = (TruncatedValueNet(N, D, P, self.obs_norm, scale,
+                                         action_norm=self.action_norm)
+                       if cfg.has("tv") else None)
+
+    # -- 3. losses ---------------------------------------------------------------------------
+    def _build_losses(self) -> None:
+        cfg, plan, P = self.config, self.base_plan, self.spec.max_greens
+        bounded = cfg.has("bounded")
+        self.loss = OfflineMADDPGLoss(self.actor, self.critic, gamma=cfg.gamma,
                                       reward_scale=self.reward_scale,
                                       truncated_values=self.tv_net,
-                                      lost_time_after_green=_lost_after(base_plan, P),
-                                      phase_weights=_phase_shares(base_plan, P),
-                                      mean_deviation_weight=(config.mean_deviation_weight
-                                                             if config.has("bounded") else 0.0),
-                                      tv_weights=config.tv_weights,
-                                      base_cycle_s=_base_cycles(base_plan),
-                                      qbar_at_phase_starts=(config.has("tv") and
-                                                            config.tv_states == "phase_start"),
-                                      deviation_penalty=(config.deviation_penalty
-                                                         if config.has("bounded") else 0.0),
-                                      bc_weight=config.bc_weight)
-        self.loss.set_keys(reward=reward_key)
-        self.updater = SoftUpdate(self.loss, tau=config.tau)
+                                      lost_time_after_green=_lost_after(plan, P),
+                                      phase_weights=_phase_shares(plan, P),
+                                      mean_deviation_weight=(cfg.mean_deviation_weight
+                                                             if bounded else 0.0),
+                                      tv_weights=cfg.tv_weights,
+                                      base_cycle_s=_base_cycles(plan),
+                                      qbar_at_phase_starts=(cfg.has("tv") and
+                                                            cfg.tv_states == "phase_start"),
+                                      deviation_penalty=(cfg.deviation_penalty
+                                                         if bounded else 0.0),
+                                      bc_weight=cfg.bc_weight)
+        self.loss.set_keys(reward=self.reward_key)
+        self.updater = SoftUpdate(self.loss, tau=cfg.tau)
         self.opt_actor = torch.optim.Adam(self.loss.actor_network_params.values(True, True),
-                                          lr=config.lr_actor)
+                                          lr=cfg.lr_actor)
         self.opt_critic = torch.optim.Adam(self.loss.value_network_params.values(True, True),
-                                           lr=config.lr_critic)
+                                           lr=cfg.lr_critic)
         if self.tv_net is not None:
             self.tv_loss = TruncatedValueLoss(self.tv_net, self.reward_scale)
-            self.opt_tv = torch.optim.Adam(self.tv_net.parameters(), lr=config.lr_critic)
-            rows = truncated_value_targets(original, st, ds.spec.n_greens)
-            # each agent's own target (with SRC its own clipped surrogate of its segment)
-            target = truncated_value_regression_targets(rows, self.src)
-            self.tv_rows = {"obs": st["agents", "observation"][rows["step"]],
-                            "action": original["agents", "action"][rows["transition"]],
-                            "phase": rows["agents", "phase"], "target": target}
-            if self.loss.qbar_at_phase_starts:
-                self.step_obs = st["agents", "observation"]
-                self.data["agents", "phase_start_step"] = phase_start_steps(
-                    self.data, st, ds.spec.n_greens)
-        self.gen = torch.Generator().manual_seed(config.seed)
-        self.state = TrainState()
-        self._resume()
+            self.opt_tv = torch.optim.Adam(self.tv_net.parameters(), lr=cfg.lr_critic)
 
     @staticmethod
     def _action_norm(config: OfflineConfig, actions: torch.Tensor, base: torch.Tensor,
@@ -364,7 +426,7 @@ class OfflineTrainer:
             diff = sorted(k for k in set(theirs) | set(ours) if theirs.get(k) != ours.get(k))
             raise ValueError(f"{self._ckpt()} was written with another configuration "
                              f"(differs in {diff}); use another --out or the same settings")
-        state = dict(ck["loss"])
+        state = {_module_key(k): v for k, v in ck["loss"].items()}
         for k, v in self.loss.state_dict().items():  # buffers a checkpoint predates: their
             if k not in state and ("action_norm" in k or ".dev_" in k):  # legacy values,
                 state[k] = v                          # which the legacy config just rebuilt
@@ -391,29 +453,16 @@ class OfflineTrainer:
     # -- training ----------------------------------------------------------------------------
     def export(self, path: str | os.PathLike) -> Path:
         with self.loss.actor_network_params.to_module(self.loss.actor_network):
-            return export_policy(self.loss.actor_network, self.base_plan, self.spec, path,
+            return export_policy(self.loss.actor_network.module, self.base_plan, self.spec, path,
                                  {"components": list(self.config.components),
                                   "iteration": self.state.iteration})
 
     def step(self) -> dict:
         cfg = self.config
-        idx = torch.randint(self.data.batch_size[0], (cfg.batch_size,), generator=self.gen)
-        batch = self.data[idx]
-        if self.loss.qbar_at_phase_starts:
-            batch["agents", "phase_start_observation"] = self.step_obs[
-                batch["agents", "phase_start_step"]]                     # [B, N, P, N, D]
+        batch = self.replay.sample()        # transitions, SRC and phase-start states applied
         out = {}
         if self.tv_net is not None:
-            j = torch.randint(self.tv_rows["phase"].shape[0], (cfg.batch_size,),
-                              generator=self.gen)
-            from tensordict import TensorDict
-
-            tv_batch = TensorDict({"agents": TensorDict({
-                "observation": self.tv_rows["obs"][j], "action": self.tv_rows["action"][j],
-                "phase": self.tv_rows["phase"][j], "target": self.tv_rows["target"][j]},
-                batch_size=[cfg.batch_size, self.tv_rows["phase"].shape[1]])},
-                batch_size=[cfg.batch_size])
-            lt = self.tv_loss(tv_batch)["loss_truncated_value"]
+            lt = self.tv_loss(self.tv_replay.sample())["loss_truncated_value"]
             self.opt_tv.zero_grad()
             lt.backward()
             self.opt_tv.step()
