@@ -325,6 +325,11 @@ class OfflineTrainer:
         """The transitions as stored in the replay buffer (after the write-time transforms)."""
         return self.replay.storage[:]
 
+    @property
+    def actor(self) -> TensorDictModule:
+        """The actors as the loss runs them (observation -> action)."""
+        return self.loss.actor_network
+
     # -- 2. modules --------------------------------------------------------------------------
     def _build_modules(self) -> None:
         cfg, spec, plan = self.config, self.spec, self.base_plan
@@ -344,11 +349,8 @@ class OfflineTrainer:
             real[j, :n] = True
         self.action_norm = self._action_norm(cfg, self.recorded["agents", "action"],
                                              self.base_greens, lo_g, hi_g, real, scale)
-        keys = OfflineMADDPGLoss._AcceptedKeys()
-        self.actor = TensorDictModule(actors, in_keys=[keys.observation], out_keys=[keys.action])
-        self.critic = TensorDictModule(
-            CentralCritics(N, D, P, self.obs_norm, scale, action_norm=self.action_norm),
-            in_keys=[keys.observation, keys.action], out_keys=[keys.state_action_value])
+        self.actors = actors  # the loss wraps both in TensorDictModules with its keys
+        self.critics = CentralCritics(N, D, P, self.obs_norm, scale, action_norm=self.action_norm)
         self.tv_net = (TruncatedValueNet(N, D, P, self.obs_norm, scale,
                                          action_norm=self.action_norm)
                        if cfg.has("tv") else None)
@@ -357,7 +359,7 @@ class OfflineTrainer:
     def _build_losses(self) -> None:
         cfg, plan, P = self.config, self.base_plan, self.spec.max_greens
         bounded = cfg.has("bounded")
-        self.loss = OfflineMADDPGLoss(self.actor, self.critic, gamma=cfg.gamma,
+        self.loss = OfflineMADDPGLoss(self.actors, self.critics, gamma=cfg.gamma,
                                       reward_scale=self.reward_scale,
                                       truncated_values=self.tv_net,
                                       lost_time_after_green=_lost_after(plan, P),
