@@ -6,11 +6,15 @@ intersection can run, then the exact per-intersection projection) and rounded to
 Each uses common random numbers within a generation (one SUMO seed per generation, a new seed each
 generation, never a held-out seed); a query is one full episode. The result of each run is
 evaluated on the held-out seeds. ``cmaes-offsets`` searches the offsets too (one per
-intersection after the first, circular; ``tsc nes --method cmaes --offsets``); ``cmaes-tod``
+intersection after the first, circular; ``tsc nes --method cmaes --offsets``); ``nes-snes``,
+``nes-adam`` and ``nes-pairs20`` are the NES candidates of docs/nes.md (step-size adaptation,
+Adam, more pairs per generation); ``cmaes-tod``
 searches a time-of-day schedule (``--periods`` equal periods, one plan each, in the same budget;
 ``tsc search --periods K``), ``cmaes-tod-offsets`` with the offsets.
 
     python benchmarks/plan_search.py --methods nes cmaes cmaes-offsets random --seeds 0 1 2
+    python benchmarks/plan_search.py --methods nes-snes nes-adam nes-pairs20 --seeds 0
+    python benchmarks/plan_search.py --methods nes --fitness objective --seeds 0
     python benchmarks/plan_search.py --methods cmaes-tod --seeds 0 --json \
         benchmarks/results/plan_search_tod.json
 
@@ -49,14 +53,38 @@ def to_plan(base: SignalPlan, geom: PlanGeometry, x: np.ndarray) -> SignalPlan:
     return base.with_vector(integer_members(geom, [geom.feasible_point(np.asarray(x, float))])[0])
 
 
-def run_nes(base, evaluator, budget, seed, args):
-    """The library's NES (``NESTrainer``, what ``tsc nes`` runs), NESConfig's other defaults."""
-    cfg = NESConfig(budget=budget, seed=seed, sigma=args.sigma, lr=args.lr,
-                    fitness=args.fitness)
+def run_nes(base, evaluator, budget, seed, args, **overrides):
+    """The library's NES (``NESTrainer``, what ``tsc nes`` runs), NESConfig's other defaults
+    (``overrides``: the candidate variants below)."""
+    cfg = NESConfig(**{"budget": budget, "seed": seed, "sigma": args.sigma, "lr": args.lr,
+                       "fitness": args.fitness, **overrides})
     trainer = NESTrainer(base, evaluator, cfg)
     plan = trainer.run()
     curve = [(r["queries"], r[f"mean_{cfg.fitness}"]) for r in trainer.state.history]
     return plan, curve
+
+
+def snes_sigma_lr(base: SignalPlan) -> float:
+    """SNES's default step-size learning rate, (3 + ln d) / (5 sqrt d), d = the plan's greens."""
+    d = sum(PlanGeometry.from_plan(base).n_greens)
+    return (3 + np.log(d)) / (5 * np.sqrt(d))
+
+
+def run_nes_snes(base, evaluator, budget, seed, args):
+    """NES with SNES-style adaptation of sigma (``tsc nes --sigma-lr``) at SNES's default rate."""
+    return run_nes(base, evaluator, budget, seed, args, sigma_lr=snes_sigma_lr(base))
+
+
+def run_nes_adam(base, evaluator, budget, seed, args):
+    """NES's estimate stepped by Adam (``tsc nes --optimizer adam --lr 1``): about 1 s per
+    green per generation while the estimate's sign holds (SGD's alpha 15 moves about 0.3 s)."""
+    return run_nes(base, evaluator, budget, seed, args, optimizer="adam", lr=1.0)
+
+
+def run_nes_pairs20(base, evaluator, budget, seed, args):
+    """Twice the pairs (40 queries a generation, 15 generations), alpha doubled to 30 so the
+    distance stepped per query is NES's (``tsc nes --pairs 20 --lr 30``)."""
+    return run_nes(base, evaluator, budget, seed, args, pairs=20, lr=2 * args.lr)
 
 
 def run_cmaes(base, evaluator, budget, seed, args, offsets=False, periods=1):
@@ -144,7 +172,8 @@ def describe(plan: SignalPlan | PlanSchedule) -> dict:
     return out
 
 
-METHODS = {"nes": run_nes, "cmaes": run_cmaes, "cmaes-offsets": run_cmaes_offsets,
+METHODS = {"nes": run_nes, "nes-snes": run_nes_snes, "nes-adam": run_nes_adam,
+           "nes-pairs20": run_nes_pairs20, "cmaes": run_cmaes, "cmaes-offsets": run_cmaes_offsets,
            "cmaes-tod": run_cmaes_tod, "cmaes-tod-offsets": run_cmaes_tod_offsets,
            "random": run_random}
 

@@ -92,6 +92,29 @@ def test_resume_from_checkpoint_matches_uninterrupted_run(tiny_scenario, tmp_pat
                    out_dir=tmp_path)
 
 
+def test_adapted_sigma_drives_the_sampler_and_resumes(tiny_scenario, tmp_path):
+    """With sigma_lr, each generation samples at the sigma the previous one left, and a resumed
+    run carries on with it (the sigma and the rescaled learning rate) exactly."""
+    ev = make_evaluator("sequential", tiny_scenario)
+    cfg = dataclasses.replace(TINY, sigma_lr=0.5, budget=12)
+    full, full_plan = run(tiny_scenario, ev, cfg)
+    sigmas = [row["sigma"] for row in full.state.history]
+    assert sigmas[0] == cfg.sigma and len(set(sigmas)) == 3  # it moved every generation
+    assert full.sampler.sigma == full.sigma == pytest.approx(float(full.loss.sigma))
+    assert full.optimizer.param_groups[0]["lr"] == pytest.approx(
+        cfg.lr * (full.sigma / cfg.sigma) ** 2)
+
+    def stop_after_second(row):
+        if row["generation"] == 1:
+            raise Interrupt
+
+    with pytest.raises(Interrupt):
+        run(tiny_scenario, ev, cfg, out_dir=tmp_path, on_generation=stop_after_second)
+    resumed, resumed_plan = run(tiny_scenario, ev, cfg, out_dir=tmp_path)
+    assert resumed.state.history == full.state.history
+    assert resumed.sigma == full.sigma and resumed_plan == full_plan
+
+
 def die_once(marker: str, reading, spec):
     """An observation that kills its worker process the first time it is called."""
     if not os.path.exists(marker):

@@ -28,7 +28,7 @@ import torch
 from tensordict import TensorDict
 
 from tsc_algos.nes.evaluators import Evaluator
-from tsc_algos.nes.loss import NESLoss, PlanParameters, centered_ranks
+from tsc_algos.nes.loss import NESLoss, PlanParameters, adapted_sigma, centered_ranks
 from tsc_algos.nes.perturbation import (
     SAMPLERS,
     PerturbationSampler,
@@ -45,7 +45,7 @@ METHODS = ("nes", "cmaes")
 CYCLES = ("auto", "shared", "own")
 # what a checkpoint written before a field existed ran with
 LEGACY_CONFIG = {"method": "nes", "offsets": False, "offset_sigma_s": 15.0, "cycle": "auto",
-                 "periods": 1}
+                 "periods": 1, "sigma_lr": 0.0}
 
 
 @dataclass
@@ -68,6 +68,12 @@ class NESConfig:
     """perturbation scale, seconds"""
     lr: float = 15.0
     """alpha of the NES update"""
+    sigma_lr: float = 0.0
+    """SNES-style adaptation of sigma (method nes): its learning rate, 0 = the paper's fixed
+    sigma; SNES's default is (3 + ln d) / (5 sqrt d), 0.30 for arterial5's 14 greens
+    (tsc_algos.nes.loss.adapted_sigma). The update's step in seconds then grows in proportion
+    to sigma, as in SNES (the learning rate is scaled by (sigma / sigma_0)^2 for sgd,
+    sigma / sigma_0 for adam)"""
     optimizer: str = field(default="sgd", metadata={"choices": OPTIMIZERS})
     """torch optimizer of the update (SGD with lr alpha is the paper's eq. ES_update)"""
     sampler: str = field(default="least_phases", metadata={"choices": SAMPLERS})
@@ -106,6 +112,12 @@ class NESConfig:
         if self.offsets and self.method != "cmaes":
             raise ValueError("offsets=True: offsets are searched by method='cmaes' only (the "
                              "paper's NES searches the greens)")
+        if not (self.sigma_lr >= 0 and np.isfinite(self.sigma_lr)):
+            raise ValueError(f"sigma_lr={self.sigma_lr!r}; expected a finite value >= 0 "
+                             "(0 = fixed sigma)")
+        if self.sigma_lr > 0 and self.method != "nes":
+            raise ValueError(f"sigma_lr={self.sigma_lr}: step-size adaptation is NES's "
+                             "(CMA-ES adapts its own step size)")
         if self.cycle not in CYCLES:
             raise ValueError(f"cycle={self.cycle!r}; valid: {list(CYCLES)}")
         if self.cycle == "own" and self.method != "cmaes":
@@ -140,6 +152,8 @@ class NESState:
     queries: int = 0
     optimizer_state: dict | None = None
     history: list[dict] = field(default_factory=list)
+    sigma: float | None = None
+    """the current perturbation scale, seconds (adapted with ``sigma_lr``; None: the config's)"""
 
 
 class NESTrainer:
@@ -183,11 +197,13 @@ class NESTrainer:
         data = checked_resume_config(path, self.config, self.base_plan,
                                      sum(self.geometry.n_greens))
         st = data["state"]
-        self.state = NESState(st["theta"], st["generation"], st["queries"], None, st["history"])
+        self.state = NESState(st["theta"], st["generation"], st["queries"], None, st["history"],
+                              st.get("sigma"))
         with torch.no_grad():
             self.params.theta.copy_(torch.tensor(st["theta"], dtype=torch.float64))
         if st.get("optimizer_state") is not None:
             self.optimizer.load_state_dict(_optimizer_from_json(st["optimizer_state"]))
+        self._set_sigma(self.sigma)  # after the optimizer's state, whose lr it rescales
 
     def _checkpoint(self) -> None:
         if self.checkpoint_path is None:
@@ -197,6 +213,21 @@ class NESTrainer:
         write_checkpoint(self.checkpoint_path, self.config, st, self.base_plan)
 
     # -- the loop ----------------------------------------------------------------------------
+    @property
+    def sigma(self) -> float:
+        """The perturbation scale of the next generation, seconds."""
+        return self.config.sigma if self.state.sigma is None else float(self.state.sigma)
+
+    def _set_sigma(self, sigma: float) -> None:
+        """Sample, estimate and step at ``sigma``: the sampler's and the loss's scale, and the
+        learning rate that keeps the step in seconds proportional to sigma (SNES's)."""
+        self.state.sigma = float(sigma)
+        self.sampler.sigma = float(sigma)
+        self.loss.sigma.fill_(float(sigma))
+        ratio = float(sigma) / self.config.sigma
+        for group in self.optimizer.param_groups:
+            group["lr"] = self.config.lr * ratio ** (2 if self.config.optimizer == "sgd" else 1)
+
     @property
     def theta(self) -> np.ndarray:
         return self.params.theta.detach().cpu().numpy().copy()
@@ -218,6 +249,7 @@ class NESTrainer:
         shaped = centered_ranks(torch.as_tensor(-metric))
         batch = TensorDict({"perturbation": torch.as_tensor(members - theta),
                             "shaped_fitness": shaped}, batch_size=[len(plans)])
+        sigma = self.sigma
         self.optimizer.zero_grad()
         out = self.loss(batch)
         out["loss_nes"].backward()
@@ -225,6 +257,8 @@ class NESTrainer:
         with torch.no_grad():
             projected = self.geometry.feasible_point(self.theta)
             self.params.theta.copy_(torch.as_tensor(projected))
+        if cfg.sigma_lr > 0:
+            self._set_sigma(adapted_sigma(sigma, batch["perturbation"], shaped, cfg.sigma_lr))
         self.state.generation += 1
         self.state.queries += len(plans)
         self.state.theta = self.theta.tolist()
@@ -232,7 +266,7 @@ class NESTrainer:
             "generation": gen, "queries": self.state.queries, "sumo_seed": sim_seed,
             f"mean_{cfg.fitness}": float(metric.mean()), f"best_{cfg.fitness}": float(metric.min()),
             "theta_cycle_s": float(self.geometry.cycles(self.theta)[0]),
-            "grad_norm": float(out["grad_norm_estimate"]),
+            "grad_norm": float(out["grad_norm_estimate"]), "sigma": sigma,
             "members": [{"greens": m.tolist(), "cycle_s": float(self.geometry.cycles(m)[0]),
                          cfg.fitness: float(v)} for m, v in zip(members, metric)],
         }
