@@ -148,3 +148,25 @@ def test_cli_nes_writes_plan_figures_log_and_summary(tmp_path, capsys, short_art
     assert summary["queries"] == 4 and summary["heldout_seeds"] == [5]
     assert_run_environment(summary)
     assert "% lower;" in capsys.readouterr().err
+
+
+def test_cli_search_starts_from_websters_plan(tmp_path, capsys, short_arterial5_cfg):
+    """``--plan webster``: the search's base plan (checkpoint) is Webster's calibrated plan, not
+    today's; an unknown start is refused naming the choices, before any query."""
+    from tsc_env.controllers.webster import webster_for_scenario
+    from tsc_env.scenarios import get_scenario
+
+    out = tmp_path / "nes"
+    assert main(["nes", "--scenario", str(short_arterial5_cfg), "--plan", "webster", "--budget",
+                 "4", "--pairs", "2", "--eval-seeds", "5", "--workers", "2", "--no-record",
+                 "--out", str(out)]) == 0
+    saved = json.loads((out / "checkpoint.json").read_text())["base_plan"]
+    scenario = get_scenario(str(short_arterial5_cfg))
+    webster = webster_for_scenario(scenario, seed=0)
+    assert saved == json.loads(json.dumps(webster.to_dict()["intersections"]))
+    assert saved != json.loads(json.dumps(scenario.current_plan().to_dict()["intersections"]))
+    capsys.readouterr()
+    assert main(["nes", "--scenario", str(short_arterial5_cfg), "--plan", "nonsense", "--budget",
+                 "4", "--pairs", "2", "--out", str(tmp_path / "bad")]) != 0
+    assert "--plan 'nonsense'" in capsys.readouterr().err
+    assert not (tmp_path / "bad").exists()

@@ -104,8 +104,11 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def _fixed_time_plan(spec: str, scenario):
-    """A plan for ``tsc timespace``: 'current', a plan JSON file, or a fixed-time controller's
-    plan (``webster``, ``webster:greenwave``, ``plan:PATH``)."""
+    """A plan for ``tsc timespace`` and the start of ``tsc nes`` / ``tsc search``: 'current', a
+    plan JSON file, or a fixed-time controller's plan (``webster``, ``webster:greenwave``,
+    ``plan:PATH``; Webster's is calibrated on one run of the current plan, SUMO seed 0).
+    Starting a search from Webster's plan helps where today's plan is a uniform template
+    (grid4x4: docs/benchmarks.md)."""
     if spec == "current" or spec.endswith(".json") or Path(spec).is_file():
         return _load_plan(spec, scenario)
     from tsc_env.controllers import get_controller
@@ -146,6 +149,7 @@ def cmd_nes(args: argparse.Namespace) -> int:
     scenario = get_scenario(args.scenario)
     config = config_from_args(NESConfig, args)
     evaluator = "ray" if args.ray or args.ray_address else args.evaluator
+    base_plan = _fixed_time_plan(args.plan, scenario)
     with progress_bar() as bar:
         label = "NES" if config.method == "nes" else "CMA-ES"
         task = bar.add_task(f"{label} {scenario.name} (queries)", total=config.budget)
@@ -155,7 +159,7 @@ def cmd_nes(args: argparse.Namespace) -> int:
                        description=f"{label} gen {row['generation']}: mean "
                        f"{row[f'mean_{config.fitness}']:.1f}, cycle {row['theta_cycle_s']:.0f} s")
 
-        summary = run_nes(scenario, args.out, config, base_plan=_load_plan(args.plan, scenario),
+        summary = run_nes(scenario, args.out, config, base_plan=base_plan,
                           evaluator=evaluator, workers=args.workers,
                           ray_address=args.ray_address, on_generation=advance,
                           record=not args.no_record)
@@ -382,7 +386,9 @@ def _add_search_parser(sub, name: str, options: Collection[str], method: str, ou
 
         p.add_argument("--scenario", default="arterial5")
         p.add_argument("--plan", default="current",
-                       help="starting plan: 'current' or a JSON file")
+                       help="starting plan: 'current', a plan JSON file, webster or "
+                            "webster:greenwave (Webster's plan from a calibration run of the "
+                            "current one)")
         add_config_options(p, NESConfig)
         p.add_argument("--evaluator", choices=["process", "sequential", "ray"],
                        default="process")
