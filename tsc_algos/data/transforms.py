@@ -140,40 +140,39 @@ class BatchAugmentation(Transform):
 
     _call = forward
 
+    @staticmethod
+    def first_green_run(steps: TensorDictBase) -> np.ndarray:
+        """``run[s]``: how many consecutive sampling steps from step ``s`` on have every agent
+        in its first green (``[S + 1]``, 0 past the end); the one condition both :meth:`count`
+        and :meth:`expand` read."""
+        first = (steps["agents", "green"] == 0).all(-1).numpy()         # [S] all in green 0
+        run = np.zeros(first.shape[0] + 1, dtype=np.int64)
+        for s in range(first.shape[0] - 1, -1, -1):
+            run[s] = run[s + 1] + 1 if first[s] else 0
+        return run
+
+    @staticmethod
+    def _shifts(transitions: TensorDictBase, run: np.ndarray) -> np.ndarray:
+        """Per transition, how many shifts k = 1, 2, ... it has: those while steps start ..
+        start + k are all in every agent's first green, k < the cycle's length."""
+        start = transitions["trace", "start"].reshape(-1).numpy()
+        length = transitions["trace", "length"].reshape(-1).numpy()
+        return np.clip(np.minimum(run[start], length) - 1, 0, None)
+
     def count(self, transitions: TensorDictBase, steps: TensorDictBase | None = None) -> int:
         """Rows :meth:`expand` returns for ``transitions`` (the originals and their shifts)."""
         steps = self.steps if steps is None else steps
-        first = (steps["agents", "green"] == 0).all(-1).numpy()         # [S] all in green 0
-        run = np.zeros(first.shape[0] + 1, dtype=np.int64)  # consecutive such steps from s on
-        for s in range(first.shape[0] - 1, -1, -1):
-            run[s] = run[s + 1] + 1 if first[s] else 0
-        start = transitions["trace", "start"].reshape(-1).numpy()
-        length = transitions["trace", "length"].reshape(-1).numpy()
-        # starts(): k = 1 .. length - 1 while steps start .. start + k are all in green 0
-        shifts = np.clip(np.minimum(run[start], length) - 1, 0, None)
+        shifts = self._shifts(transitions, self.first_green_run(steps))
         return int(transitions.batch_size[0] + shifts.sum())
-
-    def starts(self, tr: TensorDictBase, st: TensorDictBase, t: int) -> list[int]:
-        """Sampling steps k >= 1 where every agent is still in its first green."""
-        start, length = int(tr["trace", "start"][t]), int(tr["trace", "length"][t])
-        green = st["agents", "green"][start:start + length]  # [K, N]
-        ks = []
-        for k in range(1, length):
-            if bool((green[: k + 1] == 0).all()):
-                ks.append(k)
-            else:
-                break
-        return ks
 
     def expand(self, transitions: TensorDictBase, steps: TensorDictBase) -> TensorDict:
         d = float(self.delta_s)
         out = [transitions.clone().set("augment_k", torch.zeros(transitions.batch_size[0],
                                                                 dtype=torch.int64))]
         rows = []
-        for t in range(transitions.batch_size[0]):
-            ks = self.starts(transitions, steps, t)
-            if not ks:
-                continue
+        shifts = self._shifts(transitions, self.first_green_run(steps))
+        for t in np.flatnonzero(shifts).tolist():
+            ks = range(1, int(shifts[t]) + 1)
             start, length = int(transitions["trace", "start"][t]), int(
                 transitions["trace", "length"][t])
             seg = steps[start:start + length]
