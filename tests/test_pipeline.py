@@ -57,6 +57,7 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
     curve = json.loads((out / "marl" / "curve.json").read_text())
     assert [r["iteration"] for r in curve] == [2, 4]
     assert all(r["waiting_time_s"] > 0 for r in curve)  # evaluated in separate processes
+    assert all(r["delay_s"] > 0 and r["travel_time_s"] > 0 for r in curve)  # and RESCO's
     assert "Pipeline report" in capsys.readouterr().out
     summary = json.loads((out / "summary.json").read_text())
     assert_run_environment(summary)

@@ -229,11 +229,17 @@ def cmd_data_merge(args: argparse.Namespace) -> int:
 
 
 def cmd_train_offline(args: argparse.Namespace) -> int:
-    from tsc_algos.maddpg.trainer import OfflineConfig, OfflineTrainer, process_evaluator
+    from tsc_algos.maddpg.trainer import (
+        CURVE_METRICS,
+        OfflineConfig,
+        OfflineTrainer,
+        process_evaluator,
+    )
     from tsc_env.plan import SignalPlan
 
     cfg = config_from_args(OfflineConfig, args)
-    evaluate = process_evaluator(cfg.scenario, args.workers or 2) if args.evaluate else None
+    evaluate = (process_evaluator(cfg.scenario, args.workers or 2, CURVE_METRICS)
+                if args.evaluate else None)
     trainer = OfflineTrainer(args.dataset, SignalPlan.load(args.base_plan), cfg, args.out,
                              evaluate_fn=evaluate)
     with progress_bar() as bar:
@@ -331,7 +337,8 @@ def build_parser(commands: Collection[str] | None = None) -> argparse.ArgumentPa
                        help="plan JSON the actions are bounded around")
         add_config_options(p, OfflineConfig, names={"delta_s": "--delta"})
         p.add_argument("--evaluate", action="store_true",
-                       help="evaluate checkpoints in the simulator (separate processes)")
+                       help="evaluate checkpoints in the simulator (separate processes): "
+                            "waiting, delay and travel time per checkpoint in curve.json")
         p.add_argument("--workers", type=int, default=None)
         p.add_argument("--out", default="runs/marl")
     p.set_defaults(func=cmd_train_offline)

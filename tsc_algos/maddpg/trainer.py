@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 
@@ -229,7 +229,9 @@ def _field_default(f):
 
 
 class OfflineTrainer:
-    """See the module docstring. ``evaluate_fn(policy_path, seeds) -> waiting`` is optional.
+    """See the module docstring. ``evaluate_fn(policy_path, seeds)`` is optional: it returns the
+    checkpoint's mean waiting (seconds) or a mapping of metric names to means, kept in its
+    ``curve.json`` row.
 
     Built in three steps, each a method: :meth:`_build_data` (the replay buffers and their
     transforms), :meth:`_build_modules` (actors, critics, Q-bar as ``TensorDictModule`` s where
@@ -239,7 +241,8 @@ class OfflineTrainer:
 
     def __init__(self, dataset: str | os.PathLike | OfflineDataset, base_plan: SignalPlan,
                  config: OfflineConfig, out_dir: str | os.PathLike,
-                 evaluate_fn: Callable[[str, Sequence[int]], float] | None = None):
+                 evaluate_fn: Callable[[str, Sequence[int]], float | Mapping[str, float]]
+                 | None = None):
         torch.manual_seed(config.seed)
         if config.torch_threads > 0:
             torch.set_num_threads(config.torch_threads)
@@ -498,7 +501,8 @@ class OfflineTrainer:
                 path = self.export(self.out / f"policy-{it:06d}.pt")
                 row = {"iteration": it, **logs, "policy": str(path)}
                 if self.evaluate_fn is not None:
-                    row["waiting_time_s"] = self.evaluate_fn(str(path), cfg.eval_seeds)
+                    res = self.evaluate_fn(str(path), cfg.eval_seeds)
+                    row.update(res if isinstance(res, Mapping) else {"waiting_time_s": res})
                 self.state.curve.append(row)
                 self._save()
                 atomic_write_text(self.out / "curve.json", json.dumps(self.state.curve, indent=1))
@@ -509,16 +513,28 @@ class OfflineTrainer:
         return self.state.curve
 
 
-def _evaluate_policy(scenario: str, policy_path: str, seed: int) -> float:
-    """Mean waiting of one episode of the exported policy, run around its base plan (its shared
+def _evaluate_policy(scenario: str, policy_path: str, seed: int) -> dict[str, float]:
+    """The metrics of one episode of the exported policy, run around its base plan (its shared
     cycle and warm-up plan), as ``tsc bench`` runs ``policy:PATH``."""
-    return run_controller(scenario, f"policy:{policy_path}", seed).metrics.waiting_time_s
+    return run_controller(scenario, f"policy:{policy_path}", seed).metrics.to_dict()
 
 
-def process_evaluator(scenario: str, workers: int = 2) -> Callable[[str, Sequence[int]], float]:
-    """Evaluate exported policies in fresh worker processes (never in the training process)."""
-    def evaluate(policy_path: str, seeds: Sequence[int]) -> float:
-        vals = process_map(_evaluate_policy, [(scenario, policy_path, s) for s in seeds],
+CURVE_METRICS = ("waiting_time_s", "delay_s", "travel_time_s")
+"""What ``tsc train-offline --evaluate`` and ``tsc pipeline`` record per checkpoint: the env's
+waiting, and RESCO's delay (which also counts the wait to enter the network) and travel time,
+so a checkpoint can be chosen on either metric."""
+
+
+def process_evaluator(scenario: str, workers: int = 2, metrics: Sequence[str] | None = None
+                      ) -> Callable[[str, Sequence[int]], float | dict[str, float]]:
+    """Evaluate exported policies in fresh worker processes (never in the training process).
+
+    The evaluator returns the mean waiting time over the seeds (seconds), or with ``metrics``
+    (e.g. :data:`CURVE_METRICS`) a mapping of each metric to its mean over the seeds."""
+    def evaluate(policy_path: str, seeds: Sequence[int]) -> float | dict[str, float]:
+        runs = process_map(_evaluate_policy, [(scenario, policy_path, s) for s in seeds],
                            min(workers, len(seeds)))
-        return float(np.mean(vals))
+        if metrics is None:
+            return float(np.mean([r["waiting_time_s"] for r in runs]))
+        return {m: float(np.mean([r[m] for r in runs])) for m in metrics}
     return evaluate
