@@ -146,6 +146,9 @@ def test_cli_nes_writes_plan_figures_log_and_summary(tmp_path, capsys, short_art
     assert list((out / "log").rglob("*.csv"))
     summary = json.loads((out / "summary.json").read_text())
     assert summary["queries"] == 4 and summary["heldout_seeds"] == [5]
+    plan = json.loads((out / "plan.json").read_text())
+    assert set(summary["final_cycles_s"]) == {i["tls_id"] for i in plan["intersections"]}
+    assert set(summary["final_cycles_s"].values()) == {summary["final_cycle_s"]}  # shared
     assert_run_environment(summary)
     assert "% lower;" in capsys.readouterr().err
 

@@ -136,12 +136,15 @@ def run_nes(scenario: str | Scenario, out_dir: str | Path, config: NESConfig, *,
 
 
 def _final(plan: SignalPlan | PlanSchedule) -> dict:
-    """The summary's description of the searched plan (a schedule: per period)."""
+    """The summary's description of the searched plan (a schedule: per period):
+    ``final_cycle_s`` the shared cycle (None where the cycles differ, as in own-cycle mode) and
+    ``final_cycles_s`` every intersection's cycle, seconds."""
     if isinstance(plan, PlanSchedule):
         return {"final_plan": [{"start_s": p.start_s, "greens": p.plan.greens,
                                 "cycles_s": p.plan.cycles_s} for p in plan.periods],
-                "final_cycle_s": None}
-    return {"final_plan": plan.greens, "final_cycle_s": plan.shared_cycle_s}
+                "final_cycle_s": None, "final_cycles_s": None}
+    return {"final_plan": plan.greens, "final_cycle_s": plan.shared_cycle_s,
+            "final_cycles_s": plan.cycles_s}
 
 
 def _save(fig, path: Path) -> Path:
