@@ -180,7 +180,7 @@ class NESTrainer:
         self.loss = NESLoss(self.params, config.sigma)
         opt_cls = torch.optim.SGD if config.optimizer == "sgd" else torch.optim.Adam
         self.optimizer = opt_cls(self.params.parameters(), lr=config.lr)
-        self.state = NESState(theta=theta0.tolist())
+        self.state = NESState(theta=theta0.tolist(), sigma=float(config.sigma))
         self._logger = None
         if self.out_dir is not None:
             self._resume()
