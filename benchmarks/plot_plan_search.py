@@ -4,6 +4,8 @@ Reads the JSON files ``benchmarks/plan_search.py`` writes (each run's ``curve``:
 per generation: the generation's mean waiting for NES and CMA-ES, the best member so far for
 random search, all on that generation's training SUMO seed, not the held-out ones) and draws
 one line per run, one colour per method, with each run's held-out result as a marker at 600.
+A run that minimized another metric (``--fitness``) has its curve in other units: only its
+held-out waiting is drawn (a hollow marker).
 
     python benchmarks/plot_plan_search.py benchmarks/results/plan_search.json \\
         benchmarks/results/plan_search_nes2.json benchmarks/results/plan_search_random.json \\
@@ -17,8 +19,9 @@ import json
 import sys
 from pathlib import Path
 
-COLOURS = {"nes": "tab:blue", "cmaes": "tab:orange", "cmaes-offsets": "tab:red",
-           "random": "tab:gray"}
+COLOURS = {"nes": "tab:blue", "nes-snes": "tab:cyan", "nes-adam": "tab:purple",
+           "nes-pairs20": "tab:olive", "cmaes": "tab:orange", "cmaes-offsets": "tab:red",
+           "cmaes-tod": "tab:brown", "random": "tab:gray"}
 
 
 def main() -> int:
@@ -40,19 +43,26 @@ def main() -> int:
         current = current or data.get("current", {}).get("waiting_time_s", {}).get("mean")
         for run in data["runs"].values():
             m = run["method"]
+            fitness = run.get("fitness", "waiting_time_s")
+            name = m if fitness == "waiting_time_s" else f"{m} ({fitness})"
+            label = None if name in labelled else name
+            labelled.add(name)
+            colour = COLOURS.get(m, "k")
+            held = run["heldout"]["waiting_time_s"]["mean"]
+            if fitness != "waiting_time_s":
+                ax.scatter([run["budget"]], [held], facecolors="none", edgecolors=colour,
+                           marker="D", s=36, zorder=3, label=label)
+                continue
             q, v = zip(*run["curve"])
-            label = None if m in labelled else m
-            labelled.add(m)
-            ax.plot(q, v, color=COLOURS.get(m, "k"), alpha=0.8, lw=1.2, label=label)
-            ax.scatter([run["budget"]], [run["heldout"]["waiting_time_s"]["mean"]],
-                       color=COLOURS.get(m, "k"), marker="D", s=28, zorder=3)
+            ax.plot(q, v, color=colour, alpha=0.8, lw=1.2, label=label)
+            ax.scatter([run["budget"]], [held], color=colour, marker="D", s=28, zorder=3)
     if current:
         ax.axhline(current, color="k", ls=":", lw=1, label=f"current plan ({current:.1f} s)")
     ax.set_xlabel("simulator queries")
     ax.set_ylabel("mean waiting per vehicle (s)")
     ax.set_ylim(top=100)
     ax.set_title("arterial5 plan search: training curves; diamonds: held-out result")
-    ax.legend()
+    ax.legend(fontsize=8, ncol=2)
     fig.tight_layout()
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(args.out, dpi=120)
