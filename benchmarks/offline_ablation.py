@@ -98,8 +98,9 @@ def _train_and_evaluate(dataset: str, base_plan: str, run_dir: str, overrides: d
         key = f"{it}|{seeds_key}"  # mean over the seeds (one seed: that seed's own key)
         if key not in evals:
             per_seed = [evals.get(f"{it}|{s}") for s in eval_seeds]  # older runs stored these
+            policy = str(out / f"policy-{it:06d}.pt")
             evals[key] = (float(np.mean(per_seed)) if None not in per_seed
-                          else evaluate(str(out / f"policy-{it:06d}.pt"), list(eval_seeds)))
+                          else evaluate(policy, list(eval_seeds))["waiting_time_s"])
             write_json(path, evals)
     return {"run_dir": run_dir, "seed": seed,
             "curve": {it: float(evals[f"{it}|{seeds_key}"]) for it in its}}

@@ -229,16 +229,11 @@ def cmd_data_merge(args: argparse.Namespace) -> int:
 
 
 def cmd_train_offline(args: argparse.Namespace) -> int:
-    from tsc_algos.maddpg.trainer import (
-        CURVE_METRICS,
-        OfflineConfig,
-        OfflineTrainer,
-        process_evaluator,
-    )
+    from tsc_algos.maddpg.trainer import OfflineConfig, OfflineTrainer, process_evaluator
     from tsc_env.plan import SignalPlan
 
     cfg = config_from_args(OfflineConfig, args)
-    evaluate = (process_evaluator(cfg.scenario, args.workers or 2, CURVE_METRICS)
+    evaluate = (process_evaluator(cfg.scenario, args.workers or 2)
                 if args.evaluate else None)
     trainer = OfflineTrainer(args.dataset, SignalPlan.load(args.base_plan), cfg, args.out,
                              evaluate_fn=evaluate)

@@ -21,12 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from tsc_algos.data import OfflineDataset, explore
-from tsc_algos.maddpg.trainer import (
-    CURVE_METRICS,
-    OfflineConfig,
-    OfflineTrainer,
-    process_evaluator,
-)
+from tsc_algos.maddpg.trainer import OfflineConfig, OfflineTrainer, process_evaluator
 from tsc_algos.nes.run import run_nes
 from tsc_algos.nes.trainer import FITNESS_METRICS, METHODS, NESConfig
 from tsc_env.bench import run_bench
@@ -118,8 +113,7 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
                                 scenario=str(scenario),
                                 mean_deviation_weight=mean_deviation_weight)
     trainer = OfflineTrainer(data_dir, nes_plan, offline_cfg, out / "marl",
-                             evaluate_fn=process_evaluator(str(scenario), workers or 2,
-                                                           CURVE_METRICS))
+                             evaluate_fn=process_evaluator(str(scenario), workers or 2))
     curve = trainer.train(progress=lambda it, logs: None)
 
     say("stage 3: evaluation on held-out seeds")

@@ -525,16 +525,12 @@ waiting, and RESCO's delay (which also counts the wait to enter the network) and
 so a checkpoint can be chosen on either metric."""
 
 
-def process_evaluator(scenario: str, workers: int = 2, metrics: Sequence[str] | None = None
-                      ) -> Callable[[str, Sequence[int]], float | dict[str, float]]:
-    """Evaluate exported policies in fresh worker processes (never in the training process).
-
-    The evaluator returns the mean waiting time over the seeds (seconds), or with ``metrics``
-    (e.g. :data:`CURVE_METRICS`) a mapping of each metric to its mean over the seeds."""
-    def evaluate(policy_path: str, seeds: Sequence[int]) -> float | dict[str, float]:
+def process_evaluator(scenario: str, workers: int = 2, metrics: Sequence[str] = CURVE_METRICS
+                      ) -> Callable[[str, Sequence[int]], dict[str, float]]:
+    """Evaluate exported policies in fresh worker processes (never in the training process):
+    each of ``metrics`` averaged over the seeds."""
+    def evaluate(policy_path: str, seeds: Sequence[int]) -> dict[str, float]:
         runs = process_map(_evaluate_policy, [(scenario, policy_path, s) for s in seeds],
                            min(workers, len(seeds)))
-        if metrics is None:
-            return float(np.mean([r["waiting_time_s"] for r in runs]))
         return {m: float(np.mean([r[m] for r in runs])) for m in metrics}
     return evaluate
