@@ -8,15 +8,16 @@ generation, never a held-out seed); a query is one full episode. The result of e
 evaluated on the held-out seeds. ``cmaes-offsets`` searches the offsets too (one per
 intersection after the first, circular; ``tsc nes --method cmaes --offsets``); ``nes-snes``,
 ``nes-adam`` and ``nes-pairs20`` are the NES candidates of docs/nes.md (step-size adaptation,
-Adam, more pairs per generation); ``cmaes-tod``
+Adam, more pairs per generation); ``cmaes-tod-warm``
 searches a time-of-day schedule (``--periods`` equal periods, one plan each, in the same budget;
-``tsc search --periods K``), ``cmaes-tod-offsets`` with the offsets.
+``tsc search --periods K``: half the budget on one plan for every period, then the periods
+apart), ``cmaes-tod`` the same with every period apart from the first query
+(``--period-warmup 0``), ``cmaes-tod-offsets`` the two-stage search with the offsets.
 
     python benchmarks/plan_search.py --methods nes cmaes cmaes-offsets random --seeds 0 1 2
     python benchmarks/plan_search.py --methods nes-snes nes-adam nes-pairs20 --seeds 0
     python benchmarks/plan_search.py --methods nes --fitness objective --seeds 0
-    python benchmarks/plan_search.py --methods cmaes-tod --seeds 0 --json \
-        benchmarks/results/plan_search_tod.json
+    python benchmarks/plan_search.py --methods cmaes-tod-warm --seeds 0 1 2 --periods 3
 
 Writes ``benchmarks/results/plan_search.json`` (atomically) and prints a markdown table. Runs
 are resumable: a finished (method, seed) is read back from the JSON instead of rerun.
@@ -87,11 +88,12 @@ def run_nes_pairs20(base, evaluator, budget, seed, args):
     return run_nes(base, evaluator, budget, seed, args, pairs=20, lr=2 * args.lr)
 
 
-def run_cmaes(base, evaluator, budget, seed, args, offsets=False, periods=1):
+def run_cmaes(base, evaluator, budget, seed, args, offsets=False, periods=1,
+              period_warmup=NESConfig.period_warmup):
     """The library's CMA-ES (``CMAESTrainer``, ``tsc nes --method cmaes``): pycma from 2 sigma,
     bit for bit the loop this script ran before the library had it (tests/test_cmaes.py)."""
     cfg = NESConfig(method="cmaes", budget=budget, seed=seed, sigma=args.sigma, offsets=offsets,
-                    periods=periods, fitness=args.fitness)
+                    periods=periods, period_warmup=period_warmup, fitness=args.fitness)
     sc = evaluator.scenario
     trainer = CMAESTrainer(base, evaluator, cfg, window_s=(sc.begin_s, sc.end_s))
     plan = trainer.run()
@@ -105,8 +107,15 @@ def run_cmaes_offsets(base, evaluator, budget, seed, args):
 
 
 def run_cmaes_tod(base, evaluator, budget, seed, args):
-    """A time-of-day schedule: ``--periods`` equal periods, one plan each, searched jointly
-    (``tsc search --periods K``)."""
+    """A time-of-day schedule: ``--periods`` equal periods, one plan each, every period's
+    greens searched from the first query (``tsc search --periods K --period-warmup 0``)."""
+    return run_cmaes(base, evaluator, budget, seed, args, periods=args.periods,
+                     period_warmup=0.0)
+
+
+def run_cmaes_tod_warm(base, evaluator, budget, seed, args):
+    """A time-of-day schedule searched in two stages (``tsc search --periods K``, the
+    default): half the budget on one plan for every period, then the periods apart."""
     return run_cmaes(base, evaluator, budget, seed, args, periods=args.periods)
 
 
@@ -174,7 +183,8 @@ def describe(plan: SignalPlan | PlanSchedule) -> dict:
 
 METHODS = {"nes": run_nes, "nes-snes": run_nes_snes, "nes-adam": run_nes_adam,
            "nes-pairs20": run_nes_pairs20, "cmaes": run_cmaes, "cmaes-offsets": run_cmaes_offsets,
-           "cmaes-tod": run_cmaes_tod, "cmaes-tod-offsets": run_cmaes_tod_offsets,
+           "cmaes-tod": run_cmaes_tod, "cmaes-tod-warm": run_cmaes_tod_warm,
+           "cmaes-tod-offsets": run_cmaes_tod_offsets,
            "random": run_random}
 
 
@@ -240,13 +250,19 @@ def main() -> int:
     cur = results["current"]["waiting_time_s"]["mean"]
     print(f"\n| method | seeds | held-out waiting (s), mean ± std over seeds | vs current "
           f"({cur:.1f} s) |\n|---|---|---|---|")
-    for method in METHODS:
-        rows = [r for r in results["runs"].values()
-                if r["method"] == method and r["budget"] == args.budget]
-        if rows:
-            w = np.array([r["heldout"]["waiting_time_s"]["mean"] for r in rows])
-            print(f"| {method} | {sorted(r['seed'] for r in rows)} | {w.mean():.2f} ± "
-                  f"{w.std():.2f} | {100 * (1 - w.mean() / cur):.1f}% lower |")
+    groups: dict[str, list[dict]] = {}  # one row per method, fitness and periods
+    for run in results["runs"].values():
+        if run["budget"] == args.budget:
+            label = run["method"] + "".join(
+                [f", {len(run['periods'])} periods" if "periods" in run else "",
+                 f", fitness {run['fitness']}"
+                 if run.get("fitness", NESConfig.fitness) != NESConfig.fitness else ""])
+            groups.setdefault(label, []).append(run)
+    for label, rows in sorted(groups.items(), key=lambda kv: list(METHODS).index(
+            kv[1][0]["method"])):
+        w = np.array([r["heldout"]["waiting_time_s"]["mean"] for r in rows])
+        print(f"| {label} | {sorted(r['seed'] for r in rows)} | {w.mean():.2f} ± "
+              f"{w.std():.2f} | {100 * (1 - w.mean() / cur):.1f}% lower |")
     return 0
 
 

@@ -21,7 +21,7 @@ from pathlib import Path
 
 COLOURS = {"nes": "tab:blue", "nes-snes": "tab:cyan", "nes-adam": "tab:purple",
            "nes-pairs20": "tab:olive", "cmaes": "tab:orange", "cmaes-offsets": "tab:red",
-           "cmaes-tod": "tab:brown", "random": "tab:gray"}
+           "cmaes-tod": "tab:brown", "cmaes-tod-warm": "tab:pink", "random": "tab:gray"}
 
 
 def main() -> int:

@@ -170,3 +170,75 @@ def test_tsc_search_is_tsc_nes_with_cmaes_by_default():
     both = build_parser(["search"]).parse_args(["search", "--method", "nes", "--offsets"])
     with pytest.raises(ValueError, match="offsets"):
         config_from_args(NESConfig, both)
+
+
+def test_a_schedule_search_warms_up_on_one_plan_then_splits_the_periods(tiny_scenario, pool,
+                                                                        tmp_path):
+    """Time-of-day search in two stages: 11 members of one plan for both periods (14 greens),
+    then 13 of every period's own greens (28) from the first stage's mean and step sizes."""
+    import cma
+
+    from tsc_env.plan.schedule import PlanSchedule
+
+    base = tiny_scenario.current_plan()
+    window = (tiny_scenario.begin_s, tiny_scenario.end_s)
+    cfg = dataclasses.replace(CMA, budget=24, periods=2, period_warmup=0.5)
+    trainer = CMAESTrainer(base, pool, cfg, out_dir=tmp_path / "a", window_s=window)
+    sched = trainer.run()
+    one, two = trainer.state.history
+    assert (one["stage"], len(one["asked"]), len(one["asked"][0])) == (1, 11, 14)
+    assert (two["stage"], len(two["asked"]), len(two["asked"][0])) == (2, 13, 28)
+    for m in one["members"]:  # stage 1: the same greens in both periods
+        assert m["greens"][:14] == m["greens"][14:]
+    assert any(m["greens"][:14] != m["greens"][14:] for m in two["members"])
+    # the hand-off, rebuilt with pycma alone: stage 1 told its fitness, stage 2 from its mean
+    geom = PlanGeometry.from_plan(base)
+    es1 = cma.CMAEvolutionStrategy(base.to_vector(), 2 * cfg.sigma, {
+        "seed": cfg.seed + 1, "verbose": -9,
+        "bounds": [geom.lower.tolist(), geom.upper.tolist()]})
+    assert [np.asarray(x, float).tolist() for x in es1.ask()] == one["asked"]
+    es1.tell([np.asarray(x) for x in one["asked"]], [m["waiting_time_s"] for m in one["members"]])
+    mean, scale = es1.result.xfavorite, es1.result.stds / es1.sigma
+    es2 = cma.CMAEvolutionStrategy(np.tile(mean, 2), es1.sigma, {
+        "seed": cfg.seed + 2, "verbose": -9, "CMA_stds": np.tile(scale, 2).tolist(),
+        "bounds": [np.tile(geom.lower, 2).tolist(), np.tile(geom.upper, 2).tolist()]})
+    assert [np.asarray(x, float).tolist() for x in es2.ask()] == two["asked"]
+    assert isinstance(sched, PlanSchedule) and len(sched) == 2
+    assert trainer.state.queries == 24
+    # resumed after stage 1 (the checkpoint cut there): the same second stage, the same plan
+    ck = json.loads((tmp_path / "a" / "checkpoint.json").read_text())
+    ck["state"].update(history=ck["state"]["history"][:1], generation=1, queries=11)
+    (tmp_path / "b").mkdir()
+    (tmp_path / "b" / "checkpoint.json").write_text(json.dumps(ck))
+    resumed = CMAESTrainer(base, pool, cfg, out_dir=tmp_path / "b", window_s=window)
+    assert resumed.stage == 1 and resumed.state.generation == 1
+    assert resumed.run() == sched
+    assert resumed.state.history == trainer.state.history
+    # too small a budget for both stages is refused, naming the setting
+    with pytest.raises(ValueError, match="period_warmup"):
+        CMAESTrainer(base, pool, dataclasses.replace(cfg, budget=20), window_s=window)
+    with pytest.raises(ValueError, match="period_warmup"):
+        NESConfig(method="cmaes", periods=2, period_warmup=1.0)
+
+
+def test_checkpoints_from_before_the_warmup_field_resume_as_they_ran(tiny_scenario, tmp_path):
+    from dataclasses import asdict
+
+    from tsc_algos.nes.trainer import checked_resume_config, write_checkpoint
+
+    base = tiny_scenario.current_plan()
+    path = tmp_path / "checkpoint.json"
+    for cfg, ok in ((CMA, True), (dataclasses.replace(CMA, periods=3), False),
+                    (dataclasses.replace(CMA, periods=3, period_warmup=0.0), True)):
+        old = dataclasses.replace(cfg, period_warmup=0.0)  # as the field's absence reads
+        state = {"theta": [0.0] * 14, "generation": 0, "queries": 0, "history": []}
+        write_checkpoint(path, old, state, base)
+        data = json.loads(path.read_text())
+        del data["config"]["period_warmup"]  # a checkpoint written before the field existed
+        path.write_text(json.dumps(data))
+        assert "period_warmup" in asdict(cfg)
+        if ok:  # one plan: the field does not apply; a schedule that ran joint resumes so
+            checked_resume_config(path, cfg, base, 14)
+        else:  # a schedule search that ran joint is not continued as a two-stage one
+            with pytest.raises(ValueError, match="period_warmup"):
+                checked_resume_config(path, cfg, base, 14)

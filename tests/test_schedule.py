@@ -129,7 +129,8 @@ def test_cmaes_searches_a_schedule_and_writes_it_for_sumo_and_tsc_bench(short, t
 
     pytest.importorskip("cma")
     tiny = dataclasses.replace(short, end_s=short.begin_s + 600, warmup_s=30)
-    cfg = NESConfig(method="cmaes", periods=2, budget=13, sigma=6.0, seed=1, eval_seeds=(7,))
+    cfg = NESConfig(method="cmaes", periods=2, budget=13, sigma=6.0, seed=1, eval_seeds=(7,),
+                    period_warmup=0.0)  # every period apart from the first query
     summary = run_nes(tiny, tmp_path, cfg, workers=2)  # 28 dims: one generation of 13
     sched = PlanSchedule.load(tmp_path / "plan.json")
     assert sched.starts_s == (tiny.begin_s, tiny.begin_s + 300)

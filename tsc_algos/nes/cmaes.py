@@ -20,10 +20,17 @@ generation:
 
 The result is the distribution mean (``xfavorite``) made executable the same way.
 
-**Time-of-day plans** (``periods`` > 1): the vector holds one set of greens per period (the
-episode window cut into equal periods), searched jointly within the same budget; a member is
-a :class:`~tsc_env.plan.schedule.PlanSchedule`, run by the env as a fixed-time controller and
-exported with one ``<WAUT>`` per intersection. Its queries are not recorded.
+**Time-of-day plans** (``periods`` > 1): the result holds one set of greens per period (the
+episode window cut into equal periods), searched within the same budget; a member is a
+:class:`~tsc_env.plan.schedule.PlanSchedule`, run by the env as a fixed-time controller and
+exported with one ``<WAUT>`` per intersection. Its queries are not recorded. The search runs in
+two stages (``period_warmup``, default half the budget): first one plan for every period (a
+single-plan CMA-ES, each member a schedule of equal periods), then a second CMA-ES over every
+period's greens, started from the first's mean copied into each period, with the first's
+per-coordinate step sizes (``sigma sqrt(diag C)``) and a new seed. Searched apart from the
+first query (``period_warmup=0``), K times the parameters share the budget and the schedule
+ends far worse than a single plan (measured in ``docs/nes.md``); with the first stage it starts
+where a single plan search is half-way and refines it per period.
 
 **Resuming without pickles.** pycma samples from NumPy's global generator. The search keeps its
 own copy of that generator's state (seeded once, as pycma seeds it) and swaps it in only around
@@ -67,8 +74,6 @@ class CMAESTrainer:
                  out_dir: str | os.PathLike | None = None,
                  on_generation: Callable[[dict], None] | None = None,
                  record: bool = False, window_s: tuple[int, int] | None = None):
-        import cma
-
         if config.method != "cmaes":
             raise ValueError(f"CMAESTrainer needs method='cmaes', got {config.method!r}")
         self.base_plan = base_plan
@@ -94,23 +99,31 @@ class CMAESTrainer:
                                                               config.periods).starts_s
         n_periods = config.periods
         self.n_search_greens = n_periods * self.n_greens
-        x0 = np.concatenate([np.tile(base_plan.to_vector(), n_periods),
-                             [float(base_plan[t].offset_s) for t in self.offset_ids]])
+        self.offsets0 = [float(base_plan[t].offset_s) for t in self.offset_ids]
+        x0 = np.concatenate([np.tile(base_plan.to_vector(), n_periods), self.offsets0])
+        # stage 1 searches one plan for every period when warming up, else the whole vector
+        self.warmup_queries = (round(config.period_warmup * config.budget)
+                               if n_periods > 1 else 0)
+        self.stage = 1 if self.warmup_queries > 0 else 2
+        self._rng_state = None
+        first_x0 = (np.concatenate([base_plan.to_vector(), self.offsets0]) if self.stage == 1
+                    else x0)
         sigma0 = 2.0 * config.sigma
-        stds = np.ones(x0.size)
-        stds[self.n_search_greens:] = config.offset_sigma_s / sigma0
-        free = [None] * len(self.offset_ids)
-        bounds = [np.tile(self.geometry.lower, n_periods).tolist() + free,
-                  np.tile(self.geometry.upper, n_periods).tolist() + free]
-        outer = np.random.get_state()
-        try:  # pycma seeds NumPy's global generator: keep that state as the search's own
-            self.es = cma.CMAEvolutionStrategy(x0, sigma0, {
-                "seed": config.seed + 1, "verbose": -9, "bounds": bounds,
-                **({"CMA_stds": stds.tolist()} if self.offset_ids else {})})
-            self._rng_state = np.random.get_state()
-        finally:
-            np.random.set_state(outer)
-        if config.budget < self.popsize:
+        stds = None
+        if self.offset_ids:  # the offsets' own initial step size
+            stds = np.ones(first_x0.size)
+            stds[first_x0.size - len(self.offset_ids):] = config.offset_sigma_s / sigma0
+        self.es = self._new_es(first_x0, sigma0, stds, config.seed + 1)
+        if self.stage == 1:
+            pop1, pop2 = self.popsize, _cma_popsize(x0.size)
+            switch_at = (self.warmup_queries // pop1) * pop1
+            if self.warmup_queries < pop1 or config.budget - switch_at < pop2:
+                raise ValueError(
+                    f"budget={config.budget}, period_warmup={config.period_warmup}: the first "
+                    f"stage needs at least one generation of {pop1} members (one plan, "
+                    f"{first_x0.size} parameters) and the second at least one of {pop2} "
+                    f"({x0.size} parameters); give a larger budget or period_warmup=0")
+        elif config.budget < self.popsize:
             raise ValueError(f"budget={config.budget} must allow at least one generation of "
                              f"CMA-ES's {self.popsize} members ({x0.size} parameters)")
         self.state = NESState(theta=x0.tolist())
@@ -118,6 +131,49 @@ class CMAESTrainer:
             self._resume()
 
     # -- the search's own random stream ------------------------------------------------------
+    def _new_es(self, x0: np.ndarray, sigma0: float, stds: np.ndarray | None, seed: int):
+        """A pycma strategy within the greens' bounds (offsets free); pycma seeds NumPy's
+        global generator, so that state becomes the search's own and the caller's is kept."""
+        import cma
+
+        n_free = len(self.offset_ids)
+        reps = (x0.size - n_free) // self.n_greens
+        bounds = [np.tile(self.geometry.lower, reps).tolist() + [None] * n_free,
+                  np.tile(self.geometry.upper, reps).tolist() + [None] * n_free]
+        outer = np.random.get_state()
+        try:
+            if self._rng_state is not None:
+                np.random.set_state(self._rng_state)
+            es = cma.CMAEvolutionStrategy(x0, sigma0, {
+                "seed": seed, "verbose": -9, "bounds": bounds,
+                **({"CMA_stds": stds.tolist()} if stds is not None else {})})
+            self._rng_state = np.random.get_state()
+        finally:
+            np.random.set_state(outer)
+        return es
+
+    def _switch_if_due(self, queries: int) -> None:
+        """From one plan for every period to every period's own greens, once the next
+        generation would pass the first stage's share of the budget: the new strategy starts
+        at the first's mean in every period, with its step sizes per coordinate."""
+        if self.stage != 1 or queries + self.popsize <= self.warmup_queries:
+            return
+        k, n = self.config.periods, self.n_greens
+        mean = np.asarray(self.es.result.xfavorite, float)
+        sigma = float(self.es.sigma)
+        scale = np.asarray(self.es.result.stds, float) / sigma  # sqrt(diag C)
+        x0 = np.concatenate([np.tile(mean[:n], k), mean[n:]])
+        stds = np.concatenate([np.tile(scale[:n], k), scale[n:]])
+        self.stage = 2
+        self.es = self._new_es(x0, sigma, stds, self.config.seed + 2)
+
+    def _full(self, x: np.ndarray) -> np.ndarray:
+        """A stage-1 vector (one plan) as the schedule's vector (that plan in every period)."""
+        if x.size == self.n_search_greens + len(self.offset_ids):
+            return x
+        n = self.n_greens
+        return np.concatenate([np.tile(x[:n], self.config.periods), x[n:]])
+
     def _ask(self) -> list[np.ndarray]:
         outer = np.random.get_state()
         try:
@@ -133,7 +189,7 @@ class CMAESTrainer:
         """A search vector (default: the distribution mean) as the plan SUMO runs; with
         ``periods`` > 1 the time-of-day schedule (every period's plan made executable alike,
         the offsets those of the first period, which a schedule runs with)."""
-        x = np.asarray(self.es.result.xfavorite if x is None else x, float)
+        x = self._full(np.asarray(self.es.result.xfavorite if x is None else x, float))
         n = self.n_greens
         plans = [self._one_plan(x[k:k + n], x[self.n_search_greens:])
                  for k in range(0, self.n_search_greens, n)]
@@ -163,7 +219,13 @@ class CMAESTrainer:
             return
         data = checked_resume_config(path, self.config, self.base_plan, len(self.state.theta))
         st = data["state"]
+        queries = 0
         for gen, row in enumerate(st["history"]):
+            self._switch_if_due(queries)
+            if row.get("stage", 2) != self.stage:
+                raise ValueError(f"checkpoint {path}: generation {gen} ran in stage "
+                                 f"{row.get('stage', 2)} of the time-of-day search, this one "
+                                 f"in stage {self.stage}; use a new --out")
             xs = self._ask()
             asked = np.asarray(row["asked"], float)
             if asked.shape != np.shape(xs) or not np.array_equal(asked, np.asarray(xs)):
@@ -171,6 +233,7 @@ class CMAESTrainer:
                                  "recorded vectors differ from what the search asks for: "
                                  "another pycma or NumPy version?); use a new --out")
             self.es.tell(xs, [float(m[self.config.fitness]) for m in row["members"]])
+            queries += len(xs)
         self.state = NESState(st["theta"], st["generation"], st["queries"], None, st["history"])
 
     def _checkpoint(self) -> None:
@@ -185,6 +248,7 @@ class CMAESTrainer:
 
     def generation(self) -> dict:
         cfg, gen = self.config, self.state.generation
+        self._switch_if_due(self.state.queries)
         xs = self._ask()
         plans = [self.plan(x) for x in xs]
         sim_seed = cfg.generation_seed(gen)
@@ -193,10 +257,11 @@ class CMAESTrainer:
         self.es.tell(xs, metric.tolist())
         self.state.generation += 1
         self.state.queries += len(plans)
-        mean = np.asarray(self.es.result.xfavorite, float)
+        mean = self._full(np.asarray(self.es.result.xfavorite, float))
         self.state.theta = mean.tolist()
         row = {
             "generation": gen, "queries": self.state.queries, "sumo_seed": sim_seed,
+            **({"stage": self.stage} if cfg.periods > 1 else {}),
             f"mean_{cfg.fitness}": float(metric.mean()), f"best_{cfg.fitness}": float(metric.min()),
             "theta_cycle_s": float(np.mean(_cycles(self.plan(mean)))),
             "step_size": float(self.es.sigma),
@@ -211,9 +276,16 @@ class CMAESTrainer:
 
     def run(self) -> SignalPlan:
         """Generations until the budget is spent (resuming where a checkpoint left off)."""
-        while self.state.queries + self.popsize <= self.config.budget:
+        while True:
+            self._switch_if_due(self.state.queries)
+            if self.state.queries + self.popsize > self.config.budget:
+                return self.plan()
             self.generation()
-        return self.plan()
+
+
+def _cma_popsize(dimension: int) -> int:
+    """pycma's default population size, ``4 + 3 ln D`` (whole members)."""
+    return int(4 + 3 * np.log(dimension))
 
 
 def _first(plan: SignalPlan | PlanSchedule) -> SignalPlan:

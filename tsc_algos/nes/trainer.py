@@ -45,7 +45,7 @@ METHODS = ("nes", "cmaes")
 CYCLES = ("auto", "shared", "own")
 # what a checkpoint written before a field existed ran with
 LEGACY_CONFIG = {"method": "nes", "offsets": False, "offset_sigma_s": 15.0, "cycle": "auto",
-                 "periods": 1, "sigma_lr": 0.0}
+                 "periods": 1, "sigma_lr": 0.0, "period_warmup": 0.0}
 
 
 @dataclass
@@ -97,6 +97,11 @@ class NESConfig:
     one plan each, all searched together in the same budget and exported as SUMO programs
     switched by a <WAUT> (tsc_env.plan.schedule); 1 = one plan. A schedule's queries are not
     recorded into a dataset"""
+    period_warmup: float = 0.5
+    """with periods > 1: the fraction of the budget spent first on one plan for every period
+    (a single-plan CMA-ES), before the periods are searched apart from its result, each
+    green's step size carried over (tsc_algos.nes.cmaes); 0 = every period's greens from the
+    first query (three times the parameters in the same budget)"""
     seed: int = 0
     """seed of the perturbations and of the generations' SUMO seeds"""
     eval_seeds: tuple[int, ...] = HELDOUT_SEEDS
@@ -129,6 +134,9 @@ class NESConfig:
         if self.periods > 1 and self.method != "cmaes":
             raise ValueError(f"periods={self.periods}: time-of-day plans are searched by "
                              "method='cmaes' only (the paper's NES searches one plan)")
+        if not (0.0 <= self.period_warmup < 1.0):
+            raise ValueError(f"period_warmup={self.period_warmup!r}; expected a fraction of "
+                             "the budget in [0, 1)")
         if not self.offset_sigma_s > 0:
             raise ValueError(f"offset_sigma_s={self.offset_sigma_s!r}; expected > 0 seconds")
         if self.method == "nes" and (self.pairs < 1 or self.budget < 2 * self.pairs):
@@ -343,6 +351,9 @@ def checked_resume_config(path: Path, config: NESConfig, base_plan: SignalPlan,
     ours = jsonable(asdict(config))
     saved.pop("budget", None)
     ours.pop("budget")  # a larger budget extends a run
+    for cfg in (saved, ours):  # one plan: the warm-up of a schedule search does not apply
+        if cfg.get("periods") == 1:
+            cfg.pop("period_warmup", None)
     if saved != ours:
         diff = sorted(k for k in ours if saved.get(k) != ours[k])
         raise ValueError(f"{path} was written with other settings ({diff}); use a new --out "
