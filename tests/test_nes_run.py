@@ -168,6 +168,7 @@ def test_cli_search_starts_from_websters_plan(tmp_path, capsys, short_arterial5_
     webster = webster_for_scenario(scenario, seed=0)
     assert saved == json.loads(json.dumps(webster.to_dict()["intersections"]))
     assert saved != json.loads(json.dumps(scenario.current_plan().to_dict()["intersections"]))
+    assert json.loads((out / "summary.json").read_text())["base_plan"] == "webster"
     capsys.readouterr()
     assert main(["nes", "--scenario", str(short_arterial5_cfg), "--plan", "nonsense", "--budget",
                  "4", "--pairs", "2", "--out", str(tmp_path / "bad")]) != 0

@@ -162,7 +162,7 @@ def cmd_nes(args: argparse.Namespace) -> int:
         summary = run_nes(scenario, args.out, config, base_plan=base_plan,
                           evaluator=evaluator, workers=args.workers,
                           ray_address=args.ray_address, on_generation=advance,
-                          record=not args.no_record)
+                          record=not args.no_record, base_name=args.plan)
     cur, nes = summary["current"]["waiting_time_s"], summary["nes"]["waiting_time_s"]
     console.print(f"held-out seeds {summary['heldout_seeds']}: waiting {cur['mean']:.1f} s "
                   f"(base plan) -> {nes['mean']:.1f} s ({label}), "

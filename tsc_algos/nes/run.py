@@ -78,8 +78,13 @@ def _sync_csv_log(scalars_dir: Path, history: list[dict], config: NESConfig) -> 
 def run_nes(scenario: str | Scenario, out_dir: str | Path, config: NESConfig, *,
             base_plan: SignalPlan | None = None, evaluator: str = "process",
             workers: int | None = None, ray_address: str | None = None,
-            on_generation: Callable[[dict], None] | None = None, record: bool = True) -> dict:
-    """Run (or resume) NES; write plan, figures, logs and a held-out summary. Returns it."""
+            on_generation: Callable[[dict], None] | None = None, record: bool = True,
+            base_name: str | None = None) -> dict:
+    """Run (or resume) NES; write plan, figures, logs and a held-out summary. Returns it.
+
+    The summary's ``current`` entry is the base plan's held-out evaluation, whatever the search
+    started from; ``base_plan`` names it (``base_name``, e.g. ``webster``; default ``current``
+    when no ``base_plan`` is given, else ``given``)."""
     scenario = get_scenario(scenario)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -124,6 +129,7 @@ def run_nes(scenario: str | Scenario, out_dir: str | Path, config: NESConfig, *,
 
     seeds = list(config.eval_seeds)
     summary = {"scenario": scenario.name, "config": vars(config) | {"eval_seeds": seeds},
+               "base_plan": base_name or ("current" if base_plan is None else "given"),
                "queries": trainer.state.queries, "generations": trainer.state.generation,
                **_final(plan),
                "heldout_seeds": seeds, **run_environment()}
