@@ -252,12 +252,14 @@ def main() -> int:
           f"({cur:.1f} s) |\n|---|---|---|---|")
     groups: dict[str, list[dict]] = {}  # one row per method, fitness and periods
     for run in results["runs"].values():
-        if run["budget"] == args.budget:
-            label = run["method"] + "".join(
-                [f", {len(run['periods'])} periods" if "periods" in run else "",
-                 f", fitness {run['fitness']}"
-                 if run.get("fitness", NESConfig.fitness) != NESConfig.fitness else ""])
-            groups.setdefault(label, []).append(run)
+        if run["budget"] != args.budget:
+            continue
+        label = run["method"]
+        if "periods" in run:
+            label += f", {len(run['periods'])} periods"
+        if run.get("fitness", NESConfig.fitness) != NESConfig.fitness:
+            label += f", fitness {run['fitness']}"
+        groups.setdefault(label, []).append(run)
     for label, rows in sorted(groups.items(), key=lambda kv: list(METHODS).index(
             kv[1][0]["method"])):
         w = np.array([r["heldout"]["waiting_time_s"]["mean"] for r in rows])

@@ -99,14 +99,13 @@ class CMAESTrainer:
                                                               config.periods).starts_s
         n_periods = config.periods
         self.n_search_greens = n_periods * self.n_greens
-        self.offsets0 = [float(base_plan[t].offset_s) for t in self.offset_ids]
-        x0 = np.concatenate([np.tile(base_plan.to_vector(), n_periods), self.offsets0])
+        offsets0 = [float(base_plan[t].offset_s) for t in self.offset_ids]
+        x0 = np.concatenate([np.tile(base_plan.to_vector(), n_periods), offsets0])
         # stage 1 searches one plan for every period when warming up, else the whole vector
         self.warmup_queries = (round(config.period_warmup * config.budget)
                                if n_periods > 1 else 0)
         self.stage = 1 if self.warmup_queries > 0 else 2
-        self._rng_state = None
-        first_x0 = (np.concatenate([base_plan.to_vector(), self.offsets0]) if self.stage == 1
+        first_x0 = (np.concatenate([base_plan.to_vector(), offsets0]) if self.stage == 1
                     else x0)
         sigma0 = 2.0 * config.sigma
         stds = None
@@ -133,7 +132,8 @@ class CMAESTrainer:
     # -- the search's own random stream ------------------------------------------------------
     def _new_es(self, x0: np.ndarray, sigma0: float, stds: np.ndarray | None, seed: int):
         """A pycma strategy within the greens' bounds (offsets free); pycma seeds NumPy's
-        global generator, so that state becomes the search's own and the caller's is kept."""
+        global generator with ``seed``, so that state becomes the search's own and the
+        caller's is kept."""
         import cma
 
         n_free = len(self.offset_ids)
@@ -142,8 +142,6 @@ class CMAESTrainer:
                   np.tile(self.geometry.upper, reps).tolist() + [None] * n_free]
         outer = np.random.get_state()
         try:
-            if self._rng_state is not None:
-                np.random.set_state(self._rng_state)
             es = cma.CMAEvolutionStrategy(x0, sigma0, {
                 "seed": seed, "verbose": -9, "bounds": bounds,
                 **({"CMA_stds": stds.tolist()} if stds is not None else {})})
