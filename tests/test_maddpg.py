@@ -100,6 +100,47 @@ def test_actor_gradient_of_agent_i_flows_only_through_its_own_action():
                 assert g.grad is None or g.grad.abs().sum() == 0
 
 
+def test_per_agent_rows_enter_only_their_valid_agents_terms():
+    """With ("agents", "augment_valid"), the critic and actor terms average over the valid
+    (row, agent) pairs: all-valid gives the unmasked loss, and what an invalid pair holds (its
+    reward, its agent's observation) changes neither loss."""
+    loss, td = make_loss(), batch()
+    plain = loss(td)
+    full = td.clone().set(("agents", "augment_valid"), torch.ones(6, N, dtype=torch.bool))
+    out = loss(full)
+    for k in ("loss_value", "loss_actor"):
+        torch.testing.assert_close(out[k], plain[k])
+    valid = torch.ones(6, N, dtype=torch.bool)
+    valid[2, 1] = valid[4, 0] = False
+    masked = td.clone().set(("agents", "augment_valid"), valid)
+    ref = loss(masked)
+    q = loss.q_values(td["agents", "observation"], td["agents", "action"])
+    y = loss.targets(td)
+    torch.testing.assert_close(ref["loss_value"], ((q - y) ** 2)[valid].mean())
+    changed = masked.clone()
+    changed["next", "agents", "reward"][2, 1] -= 1000.0   # agent 1's reward of row 2
+    torch.testing.assert_close(loss(changed)["loss_value"], ref["loss_value"])
+    assert not torch.allclose(loss(td.clone().set(("next", "agents", "reward"),
+                                                  changed["next", "agents", "reward"])
+                                   )["loss_value"], plain["loss_value"])
+
+
+def test_actor_rows_original_leaves_augmented_rows_to_the_critics():
+    loss = make_loss(actor_rows="original")
+    td = batch().set("augment_k", torch.tensor([0, 2, 0, 1, 0, 3]))
+    out = loss(td)
+    moved = td.clone()
+    moved["agents", "observation"][[1, 3, 5]] += 3.0     # only the augmented rows
+    again = loss(moved)
+    torch.testing.assert_close(again["loss_actor"], out["loss_actor"])
+    assert not torch.allclose(again["loss_value"], out["loss_value"])
+    # the actor term is the one over the original rows alone
+    orig = td[torch.tensor([0, 2, 4])].exclude("augment_k")
+    torch.testing.assert_close(out["loss_actor"], make_loss()(orig)["loss_actor"])
+    with pytest.raises(ValueError, match=r"actor_rows='first'.*all.*original"):
+        make_loss(actor_rows="first")
+
+
 def test_bounded_actor_never_leaves_its_band():
     loss = make_loss(delta=5.0)
     obs = 1e4 * torch.randn(512, N, D)
@@ -225,6 +266,22 @@ def test_every_component_combination_trains(small_dataset, tmp_path, components)
     cfg = OfflineConfig(components=components, iterations=2, eval_every=2, batch_size=8)
     curve = OfflineTrainer(root, sc.current_plan(), cfg, tmp_path / "m").train()
     assert np.isfinite(curve[-1]["loss_actor"])
+
+
+def test_per_agent_batch_augmentation_trains_on_more_rows(small_dataset, tmp_path):
+    root, sc = small_dataset
+    joint = OfflineTrainer(root, sc.current_plan(), OfflineConfig(
+        iterations=2, eval_every=2, batch_size=8), tmp_path / "joint")
+    cfg = OfflineConfig(iterations=2, eval_every=2, batch_size=8, ba_mode="per_agent",
+                        actor_rows="original")
+    per = OfflineTrainer(root, sc.current_plan(), cfg, tmp_path / "per")
+    assert per.augmentation_factor > joint.augmentation_factor > 1.0
+    assert per.data["agents", "augment_valid"].shape == (per.data.batch_size[0], 5)
+    assert not per.data["agents", "augment_valid"].all()
+    assert np.isfinite(per.train()[-1]["loss_actor"])
+    for name in ("ba_mode", "actor_rows"):
+        with pytest.raises(ValueError, match=f"{name}='x'; valid"):
+            OfflineConfig(**{name: "x"})
 
 
 def test_exported_policy_acts_and_falls_back_to_the_base_plan(small_dataset, tmp_path):

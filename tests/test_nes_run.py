@@ -9,6 +9,7 @@ import os
 
 import numpy as np
 import pytest
+import torch
 from conftest import assert_run_environment
 
 from tsc_algos.cli import main
@@ -174,3 +175,37 @@ def test_cli_search_starts_from_websters_plan(tmp_path, capsys, short_arterial5_
                  "4", "--pairs", "2", "--out", str(tmp_path / "bad")]) != 0
     assert "--plan 'nonsense'" in capsys.readouterr().err
     assert not (tmp_path / "bad").exists()
+
+
+def test_recorded_queries_can_be_jittered_per_cycle(tiny_scenario, tmp_path):
+    """``record_jitter_s``: every recorded query runs its member's plan with zero-sum noise per
+    cycle, so the dataset's greens vary within an episode while each intersection keeps the
+    member's cycle; without it each episode's greens are its plan's in every cycle. A run whose
+    queries are not recorded refuses the option, naming it."""
+    from tsc_algos.data import OfflineDataset
+    from tsc_algos.nes.run import run_nes
+
+    cfg = dataclasses.replace(TINY, budget=4)
+    greens = {}
+    for jitter in (0.0, 2.0):
+        out = tmp_path / f"j{jitter}"
+        run_nes(tiny_scenario, out, dataclasses.replace(cfg, record_jitter_s=jitter),
+                evaluator="sequential")
+        tr, _ = OfflineDataset.open(out / "dataset").load()
+        greens[jitter] = (tr["episode"], tr["agents", "action"], tr["agents", "phase_mask"])
+    ep0, act0, real = greens[0.0]
+    ep2, act2, _ = greens[2.0]
+    assert torch.equal(ep0, ep2) and len(set(ep0.tolist())) == 4
+    for e in set(ep0.tolist()):
+        plain, jit = act0[ep0 == e], act2[ep2 == e]
+        assert (plain == plain[:1]).all()                      # one fixed plan per episode
+        # the same member's cycle at every intersection (generation 1: the same members)
+        torch.testing.assert_close((jit * real[ep2 == e]).sum(-1),
+                                   (plain * real[ep0 == e]).sum(-1))
+    assert (act2 != act0).any()
+    assert any(not (act2[ep2 == e] == act2[ep2 == e][:1]).all() for e in set(ep2.tolist()))
+    with pytest.raises(ValueError, match=r"record_jitter_s=2\.0.*not recorded"):
+        run_nes(tiny_scenario, tmp_path / "norec", dataclasses.replace(cfg, record_jitter_s=2.0),
+                evaluator="sequential", record=False)
+    with pytest.raises(ValueError, match="record_jitter_s=-1"):
+        NESConfig(record_jitter_s=-1)

@@ -11,6 +11,11 @@ value targets (sections "batch augmentation" and "surrogate reward clipping").
   k * delta_s (so the shared cycle becomes C - k delta_s for all), the same next state, and the
   rewards of the remaining sampling steps with the 1 / ell normalization recomputed,
   ``r' = -(sum_{m >= k} W_m) / ell'``, ``ell' = (C - k delta_s) / delta_s``.
+  With ``mode="per_agent"`` (the paper's scheme read per intersection) a shift k is kept while
+  *any* intersection is still in its first green: the row is agent i's shortened cycle for each
+  agent i in its first green through step k (``("agents", "augment_valid")`` True), and carries
+  the other agents' *recorded remaining schedule* from step k (each green minus the time it has
+  already run in the trace, 0 for a green that is over) as their action.
 - :func:`truncated_value_targets` builds, for every sampling step s of every cycle and every
   agent j, the phase code i of agent j at s and the target ``mean of the per-step rewards from s to
   the end of phase i`` (phase i = green i and the transition after it), the paper's Q-bar_i.
@@ -121,12 +126,25 @@ class BatchAugmentation(Transform):
     sampling leaves the stored rows as they are. ``steps`` is the dataset's steps table, where
     the cycles' traces are. ``factor`` = new size / old size of the last expansion.
     ``expand(transitions, steps)`` is the same expansion called directly.
+
+    ``mode``: ``"joint"`` (a shift k only while every intersection is in its first green, every
+    first green shortened together) or ``"per_agent"`` (while any is; the rows also get
+    ``("agents", "augment_valid")`` [N] bool: True for the agents whose first green the row
+    shortens, whose losses the row may enter; the others' action is their remaining schedule).
+    The remaining schedule counts what each green has run *in the trace*, so it is exact for
+    data whose cycles start together (NES's offset-free shared cycle); with offsets a green
+    already running when the trace starts is counted from the trace's start.
     """
 
-    def __init__(self, delta_s: int, steps: TensorDictBase | None = None):
+    MODES = ("joint", "per_agent")
+
+    def __init__(self, delta_s: int, steps: TensorDictBase | None = None, mode: str = "joint"):
         super().__init__()
+        if mode not in self.MODES:
+            raise ValueError(f"batch augmentation mode={mode!r}; valid: {list(self.MODES)}")
         self.delta_s = delta_s
         self.steps = steps
+        self.mode = mode
         self.factor = 1.0
 
     def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:
@@ -141,51 +159,91 @@ class BatchAugmentation(Transform):
     _call = forward
 
     @staticmethod
-    def first_green_run(steps: TensorDictBase) -> np.ndarray:
+    def first_green_run(steps: TensorDictBase, per_agent: bool = False) -> np.ndarray:
         """``run[s]``: how many consecutive sampling steps from step ``s`` on have every agent
-        in its first green (``[S + 1]``, 0 past the end); the one condition both :meth:`count`
-        and :meth:`expand` read."""
-        first = (steps["agents", "green"] == 0).all(-1).numpy()         # [S] all in green 0
-        run = np.zeros(first.shape[0] + 1, dtype=np.int64)
+        in its first green (``[S + 1]``, 0 past the end); with ``per_agent`` each agent's own
+        run (``[S + 1, N]``). The one condition both :meth:`count` and :meth:`expand` read."""
+        first = (steps["agents", "green"] == 0).numpy()                 # [S, N] in green 0
+        if not per_agent:
+            first = first.all(-1, keepdims=True)
+        run = np.zeros((first.shape[0] + 1, first.shape[1]), dtype=np.int64)
         for s in range(first.shape[0] - 1, -1, -1):
-            run[s] = run[s + 1] + 1 if first[s] else 0
-        return run
+            run[s] = np.where(first[s], run[s + 1] + 1, 0)
+        return run if per_agent else run[:, 0]
 
-    @staticmethod
-    def _shifts(transitions: TensorDictBase, run: np.ndarray) -> np.ndarray:
-        """Per transition, how many shifts k = 1, 2, ... it has: those while steps start ..
-        start + k are all in every agent's first green, k < the cycle's length."""
+    def _runs(self, transitions: TensorDictBase, steps: TensorDictBase) -> np.ndarray:
+        """[T, N]: each agent's first-green run from its cycle's start, capped at the cycle's
+        length (joint mode: the same for all, every agent's shortest)."""
         start = transitions["trace", "start"].reshape(-1).numpy()
         length = transitions["trace", "length"].reshape(-1).numpy()
-        return np.clip(np.minimum(run[start], length) - 1, 0, None)
+        run = self.first_green_run(steps, per_agent=True)[start]          # [T, N]
+        if self.mode == "joint":
+            run = np.repeat(run.min(-1, keepdims=True), run.shape[1], axis=1)
+        return np.minimum(run, length[:, None])
+
+    def _shifts(self, transitions: TensorDictBase, steps: TensorDictBase) -> np.ndarray:
+        """Per transition, how many shifts k = 1, 2, ... it has: those while steps start ..
+        start + k are all in the first green of every agent (``joint``) or of at least one
+        (``per_agent``), k < the cycle's length."""
+        runs = self._runs(transitions, steps)
+        return np.clip(runs.max(-1) - 1, 0, None) if runs.size else np.zeros(0, np.int64)
 
     def count(self, transitions: TensorDictBase, steps: TensorDictBase | None = None) -> int:
         """Rows :meth:`expand` returns for ``transitions`` (the originals and their shifts)."""
         steps = self.steps if steps is None else steps
-        shifts = self._shifts(transitions, self.first_green_run(steps))
-        return int(transitions.batch_size[0] + shifts.sum())
+        return int(transitions.batch_size[0] + self._shifts(transitions, steps).sum())
+
+    @staticmethod
+    def remaining_schedule(action: torch.Tensor, codes: torch.Tensor, k: int,
+                           delta_s: float) -> torch.Tensor:
+        """An agent's greens still to run from trace step ``k`` on, [P] seconds.
+
+        ``action`` [P]: the cycle's greens; ``codes`` [K]: the agent's phase code per trace step
+        (green index, -1 in a transition). A green is over (0) once the trace has left it; the
+        one running at step k keeps its green minus the steps it has run; later ones are whole.
+        """
+        out = action.clone()
+        before, now = codes[:k], int(codes[k])
+        for p in range(action.shape[0]):
+            ran = int((before == p).sum())
+            if ran and now != p:
+                out[p] = 0.0
+            else:
+                out[p] = (action[p] - ran * delta_s).clamp_min(0.0)
+        return out
 
     def expand(self, transitions: TensorDictBase, steps: TensorDictBase) -> TensorDict:
         d = float(self.delta_s)
-        out = [transitions.clone().set("augment_k", torch.zeros(transitions.batch_size[0],
-                                                                dtype=torch.int64))]
-        rows = []
-        shifts = self._shifts(transitions, self.first_green_run(steps))
+        per_agent = self.mode == "per_agent"
+        T = transitions.batch_size[0]
+        first = transitions.clone().set("augment_k", torch.zeros(T, dtype=torch.int64))
+        runs = self._runs(transitions, steps)
+        shifts = self._shifts(transitions, steps)
+        if per_agent:
+            N = transitions["agents", "action"].shape[-2]
+            first.set(("agents", "augment_valid"), torch.ones(T, N, dtype=torch.bool))
+        out, rows = [first], []
+        codes_all = steps["agents", "green"]
         for t in np.flatnonzero(shifts).tolist():
-            ks = range(1, int(shifts[t]) + 1)
             start, length = int(transitions["trace", "start"][t]), int(
                 transitions["trace", "length"][t])
             seg = steps[start:start + length]
             dur = seg["duration_s"].double()
             w_glob = -seg["reward"].double()              # [K] waiting per sampling step
             w_loc = -seg["agents", "reward"].double()     # [K, N]
-            for k in ks:
+            codes = codes_all[start:start + length]       # [K, N]
+            for k in range(1, int(shifts[t]) + 1):
                 row = transitions[t].clone()
                 rest = dur[k:].sum()
                 ell = rest / d
                 row["agents", "observation"] = seg["agents", "observation"][k]
                 act = row["agents", "action"].clone()
-                act[:, 0] -= k * d
+                valid = torch.as_tensor(runs[t] > k)      # first green through step k
+                for j in range(act.shape[0]):
+                    if valid[j]:
+                        act[j, 0] -= k * d
+                    else:  # per_agent only: the agent's recorded remaining schedule
+                        act[j] = self.remaining_schedule(act[j], codes[:, j], k, d)
                 row["agents", "action"] = act
                 row["next", "reward"] = (-(w_glob[k:].sum()) / ell).float().reshape(1)
                 row["next", "agents", "reward"] = (-(w_loc[k:].sum(0)) / ell).float()[:, None]
@@ -193,11 +251,13 @@ class BatchAugmentation(Transform):
                 row["trace", "start"] = torch.tensor(start + k)
                 row["trace", "length"] = torch.tensor(length - k)
                 row["augment_k"] = torch.tensor(k)
+                if per_agent:
+                    row["agents", "augment_valid"] = valid
                 rows.append(row)
         if rows:
             out.append(torch.stack(rows))
         result = torch.cat(out)
-        self.factor = result.batch_size[0] / max(transitions.batch_size[0], 1)
+        self.factor = result.batch_size[0] / max(T, 1)
         return result
 
 

@@ -39,6 +39,12 @@ With ``bc_weight = beta > 0`` the actor term is TD3+BC's (Fujimoto & Gu 2021):
 ``loss_actor = - mean Q / mean |Q|`` (the normaliser detached), so beta = 1 / alpha (their
 alpha = 2.5 is beta = 0.4). :attr:`OfflineMADDPGLoss.ACTOR_LOSSES` names the terms that reach the
 actors (a trainer's critic warm-up leaves them out).
+
+Rows of per-agent batch augmentation carry ``("agents", "augment_valid")`` [B, N]: a row enters
+agent i's critic, actor and behaviour-cloning terms only where it is True (the row shortens agent
+i's first green; for the others it holds their remaining schedule), each mean taken over the
+valid (row, agent) pairs. ``actor_rows="original"`` keeps the actor terms to the recorded
+cycle-start rows (``augment_k`` = 0): the augmented rows then teach the critics only.
 """
 
 from __future__ import annotations
@@ -73,11 +79,14 @@ class OfflineMADDPGLoss(LossModule):
         reward: NestedKey = ("next", "agents", "reward")
         done: NestedKey = ("next", "done")
         phase_start_observation: NestedKey = ("agents", "phase_start_observation")
+        augment_valid: NestedKey = ("agents", "augment_valid")
+        augment_k: NestedKey = "augment_k"
 
     default_keys = _AcceptedKeys
     tensor_keys: _AcceptedKeys
     ACTOR_LOSSES = ("loss_actor", "loss_mean_deviation", "loss_deviation", "loss_bc")
     TV_WEIGHTS = ("base", "paper", "action")
+    ACTOR_ROWS = ("all", "original")
     actor_network: TensorDictModule
     actor_network_params: TensorDictParams
     target_actor_network_params: TensorDictParams
@@ -92,8 +101,12 @@ class OfflineMADDPGLoss(LossModule):
                  phase_weights: torch.Tensor | None = None,
                  mean_deviation_weight: float = 0.0, tv_weights: str | None = None,
                  base_cycle_s: torch.Tensor | None = None, qbar_at_phase_starts: bool = False,
-                 deviation_penalty: float = 0.0, bc_weight: float = 0.0):
+                 deviation_penalty: float = 0.0, bc_weight: float = 0.0,
+                 actor_rows: str = "all"):
         super().__init__()
+        if actor_rows not in self.ACTOR_ROWS:
+            raise ValueError(f"actor_rows={actor_rows!r}; valid: {list(self.ACTOR_ROWS)}")
+        self.actor_rows = actor_rows
         keys = self._AcceptedKeys()
         if not isinstance(actors, TensorDictModule):  # obs [.., N, D] -> greens [.., N, P]
             actors = TensorDictModule(actors, in_keys=[keys.observation],
@@ -210,12 +223,35 @@ class OfflineMADDPGLoss(LossModule):
             done = td.get(self.tensor_keys.done).float().reshape(-1, 1)
             return self.cycle_reward(td) / self.reward_scale + self.gamma * (1 - done) * q_next
 
+    def row_masks(self, td: TensorDictBase) -> tuple[torch.Tensor | None, torch.Tensor | None]:
+        """(critic mask, actor mask), each [B, N] float or None (every row, every agent): the
+        per-agent validity of augmented rows, and for the actor with ``actor_rows="original"``
+        only the rows with ``augment_k`` = 0."""
+        valid = td.get(self.tensor_keys.augment_valid, None)
+        critic = None if valid is None else valid.float()
+        actor = critic
+        if self.actor_rows == "original":
+            k = td.get(self.tensor_keys.augment_k, None)
+            if k is not None:
+                orig = (k.reshape(-1, 1) == 0).float()
+                n = td.get(self.tensor_keys.action).shape[-2]
+                actor = orig.expand(-1, n) if critic is None else critic * orig
+        return critic, actor
+
+    @staticmethod
+    def _mean(x: torch.Tensor, mask: torch.Tensor | None) -> torch.Tensor:
+        """Mean of ``x`` [B, N] over the pairs where ``mask`` is 1 (all without one)."""
+        if mask is None:
+            return x.mean()
+        return (x * mask).sum() / mask.sum().clamp_min(1.0)
+
     def forward(self, tensordict: TensorDictBase) -> TensorDict:
         obs = tensordict.get(self.tensor_keys.observation)
         act = tensordict.get(self.tensor_keys.action)
+        m_critic, m_actor = self.row_masks(tensordict)
         y = self.targets(tensordict)
         q = self.q_values(obs, act)
-        loss_value = ((q - y) ** 2).mean()
+        loss_value = self._mean((q - y) ** 2, m_critic)
 
         # actor: agent i's own action from its policy, the others' from the dataset; agent i's
         # Q alone by its critic (CentralCritics.agent: one network, not all N, per agent)
@@ -228,11 +264,11 @@ class OfflineMADDPGLoss(LossModule):
                 a_i[..., i, :] = mine[i]
                 q_dev.append(self.value_network.agent(obs, a_i, i))
         q_dev = torch.stack(q_dev, -1)
-        loss_actor = -q_dev.mean()
+        loss_actor = -self._mean(q_dev, m_actor)
         out = {"pred_value": q.detach().mean(), "target_value": y.mean()}
         if self.bc_weight:  # TD3+BC: Q normalized by its batch mean magnitude (no gradient)
-            loss_actor = loss_actor / q_dev.detach().abs().mean().clamp_min(1e-6)
-            out["loss_bc"] = self.bc_weight * self.per_state_deviation(mine, act)
+            loss_actor = loss_actor / self._mean(q_dev.detach().abs(), m_actor).clamp_min(1e-6)
+            out["loss_bc"] = self.bc_weight * self.per_state_deviation(mine, act, m_actor)
         out.update(loss_actor=loss_actor, loss_value=loss_value)
         if self.mean_deviation_weight:
             out["loss_mean_deviation"] = self.mean_deviation_weight * self.mean_deviation(mine)
@@ -241,10 +277,18 @@ class OfflineMADDPGLoss(LossModule):
             out["loss_deviation"] = self.deviation_penalty * self.per_state_deviation(mine, base)
         return TensorDict(out, batch_size=[])
 
-    def per_state_deviation(self, mine: list[torch.Tensor], ref: torch.Tensor) -> torch.Tensor:
+    def per_state_deviation(self, mine: list[torch.Tensor], ref: torch.Tensor,
+                            mask: torch.Tensor | None = None) -> torch.Tensor:
         """``mean_{batch, (j, g)} ((mine_j[g] - ref[j, g]) / h_jg)^2`` over the real greens
-        (j, g) of all agents, h the actor's half range (:meth:`Actors.half_range`)."""
+        (j, g) of all agents, h the actor's half range (:meth:`Actors.half_range`); with
+        ``mask`` [B, N] over the (row, agent) pairs where it is 1."""
         actors = self.actor_network
+        if mask is not None:
+            sq = [((a[..., :actors.n_greens[j]] - ref[..., j, :actors.n_greens[j]])
+                   / actors.half_range(j)).pow(2).sum(-1) * mask[:, j]
+                  for j, a in enumerate(mine)]
+            weight = torch.stack([mask[:, j] * actors.n_greens[j] for j in range(len(mine))])
+            return torch.stack(sq).sum() / weight.sum().clamp_min(1.0)
         sq, count = 0.0, 0
         for j, a in enumerate(mine):
             n = actors.n_greens[j]

@@ -62,6 +62,8 @@ TV_STATES = ("phase_start", "cycle_start")
 TV_WEIGHTS = OfflineMADDPGLoss.TV_WEIGHTS
 PROJECTIONS = BoundedActors.PROJECTIONS
 CRITIC_ACTIONS = ("max_green", "deviation", "standardize")
+BA_MODES = BatchAugmentation.MODES
+ACTOR_ROWS = OfflineMADDPGLoss.ACTOR_ROWS
 # what a checkpoint written before a field existed was trained with, where that is not the
 # field's default (resuming it keeps its behaviour): with tv, and always
 LEGACY_CONFIG = {"tv_states": "cycle_start"}
@@ -92,6 +94,14 @@ class OfflineConfig:
     """units the critics (and Q-bar) see the greens in: 'max_green' (a / the largest maximum
     green, a 5-s deviation is a 0.04 input change), 'deviation' ((a - base) / delta bounded,
     (a - mid) / half range unbounded) or 'standardize' ((a - mean) / std over the dataset)"""
+    ba_mode: str = field(default="joint", metadata={"choices": BA_MODES})
+    """batch augmentation (ba): 'joint' (a shift k of the cycle's start while every intersection
+    is in its first green, all first greens shortened together) or 'per_agent' (while any is: the
+    row counts for each agent whose first green it shortens, the others' action is their
+    recorded remaining schedule; the paper's scheme per intersection)"""
+    actor_rows: str = field(default="all", metadata={"choices": ACTOR_ROWS})
+    """rows the actor terms are averaged over: 'all' (every stored row, augmented ones included)
+    or 'original' (the recorded cycle starts only: augmented rows then teach the critics only)"""
     gamma: float = 0.9
     """discount factor per cycle"""
     lr_actor: float = 1e-4
@@ -160,7 +170,8 @@ class OfflineConfig:
             raise ValueError(f"unknown components {bad}; valid: {list(COMPONENTS)}")
         for name, valid in (("src_fit", SRC_FITS), ("tv_states", TV_STATES),
                             ("tv_weights", TV_WEIGHTS), ("bounded_projection", PROJECTIONS),
-                            ("critic_action", CRITIC_ACTIONS)):
+                            ("critic_action", CRITIC_ACTIONS), ("ba_mode", BA_MODES),
+                            ("actor_rows", ACTOR_ROWS)):
             if getattr(self, name) not in valid:
                 raise ValueError(f"{name}={getattr(self, name)!r}; valid: {list(valid)}")
         for name in ("deviation_penalty", "bc_weight", "critic_warmup", "src_near_s"):
@@ -288,7 +299,8 @@ class OfflineTrainer:
             self.src = SurrogateRewardClipping.fit(tr["next", "agents", "reward"],
                                                    cfg.src_quantile, cfg.src_alpha, where=near)
             self.reward_key = self.src.out_key
-        ba = BatchAugmentation(ds.spec.delta_s, steps=st) if cfg.has("ba") else None
+        ba = (BatchAugmentation(ds.spec.delta_s, steps=st, mode=cfg.ba_mode)
+              if cfg.has("ba") else None)
         phase = (PhaseStartStates(st, ds.spec.n_greens)
                  if cfg.has("tv") and cfg.tv_states == "phase_start" else None)
         # a Compose runs its inverse passes (on extend) right to left: augmentation first, then
@@ -375,7 +387,7 @@ class OfflineTrainer:
                                                             cfg.tv_states == "phase_start"),
                                       deviation_penalty=(cfg.deviation_penalty
                                                          if bounded else 0.0),
-                                      bc_weight=cfg.bc_weight)
+                                      bc_weight=cfg.bc_weight, actor_rows=cfg.actor_rows)
         self.loss.set_keys(reward=self.reward_key)
         self.updater = SoftUpdate(self.loss, tau=cfg.tau)
         self.opt_actor = torch.optim.Adam(self.loss.actor_network_params.values(True, True),

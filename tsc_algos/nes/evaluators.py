@@ -37,14 +37,16 @@ class Evaluator(Protocol):
 
 
 def _query(scenario: Scenario, plan_json: str, seed: int, env_kwargs: dict,
-           record_root: str | None = None, record: tuple[str, int] | None = None) -> EpisodeResult:
+           record_root: str | None = None, record: tuple[str, int] | None = None,
+           record_jitter_s: float = 0.0) -> EpisodeResult:
     """One query; with ``record`` = (chunk id, episode) its cycles and traces are written to the
-    dataset at ``record_root`` (atomically; an existing chunk is kept)."""
+    dataset at ``record_root`` (atomically; an existing chunk is kept), the plan run with
+    per-cycle zero-sum jitter of ``record_jitter_s`` seconds (seeded by the seed and episode)."""
     if record_root is not None and record is not None:
         from tsc_algos.data.collect import record_plan_episode
 
         return record_plan_episode(record_root, record[0], scenario, plan_json, seed, record[1],
-                                   env_kwargs)
+                                   env_kwargs, jitter_s=record_jitter_s)
     return run_plan(scenario, load_plan_or_schedule(plan_json), seed, **env_kwargs)
 
 
@@ -55,14 +57,17 @@ def _records(plans, record):
 class SequentialEvaluator:
     """Runs each query in this process, one after the other."""
 
-    def __init__(self, scenario: str | Scenario, record_root: str | None = None, **env_kwargs):
+    def __init__(self, scenario: str | Scenario, record_root: str | None = None,
+                 record_jitter_s: float = 0.0, **env_kwargs):
         self.scenario = get_scenario(scenario)
         self.record_root = record_root
+        self.record_jitter_s = float(record_jitter_s)
         self.env_kwargs = env_kwargs
 
     def evaluate(self, plans: Sequence[SignalPlan | PlanSchedule], seed: int,
                  record: Sequence[tuple[str, int]] | None = None) -> list[EpisodeResult]:
-        return [_query(self.scenario, p.to_json(), seed, self.env_kwargs, self.record_root, r)
+        return [_query(self.scenario, p.to_json(), seed, self.env_kwargs, self.record_root, r,
+                       self.record_jitter_s)
                 for p, r in zip(plans, _records(plans, record))]
 
     def close(self) -> None:
@@ -74,9 +79,11 @@ class ProcessPoolEvaluator:
     when a worker dies)."""
 
     def __init__(self, scenario: str | Scenario, workers: int | None = None, *,
-                 max_retries: int = 3, record_root: str | None = None, **env_kwargs):
+                 max_retries: int = 3, record_root: str | None = None,
+                 record_jitter_s: float = 0.0, **env_kwargs):
         self.scenario = get_scenario(scenario)
         self.record_root = record_root
+        self.record_jitter_s = float(record_jitter_s)
         self.env_kwargs = env_kwargs
         self._pool = WorkerPool(workers, max_retries=max_retries)
         self.workers = self._pool.workers
@@ -89,7 +96,7 @@ class ProcessPoolEvaluator:
     def evaluate(self, plans: Sequence[SignalPlan | PlanSchedule], seed: int,
                  record: Sequence[tuple[str, int]] | None = None) -> list[EpisodeResult]:
         return self._pool.map(_query, [(self.scenario, p.to_json(), seed, self.env_kwargs,
-                                        self.record_root, r)
+                                        self.record_root, r, self.record_jitter_s)
                                        for p, r in zip(plans, _records(plans, record))])
 
     def close(self) -> None:
@@ -101,11 +108,12 @@ class RayEvaluator:
 
     def __init__(self, scenario: str | Scenario, workers: int | None = None, *,
                  address: str | None = None, max_retries: int = 3,
-                 record_root: str | None = None, **env_kwargs):
+                 record_root: str | None = None, record_jitter_s: float = 0.0, **env_kwargs):
         import ray
 
         self.scenario = get_scenario(scenario)
         self.record_root = record_root
+        self.record_jitter_s = float(record_jitter_s)
         self.env_kwargs = env_kwargs
         self._started_ray = not ray.is_initialized()
         if self._started_ray:
@@ -123,7 +131,7 @@ class RayEvaluator:
         import ray
 
         refs = [self._remote.remote(self.scenario, p.to_json(), seed, self.env_kwargs,
-                                    self.record_root, r)
+                                    self.record_root, r, self.record_jitter_s)
                 for p, r in zip(plans, _records(plans, record))]
         return list(ray.get(refs))
 
@@ -136,14 +144,15 @@ class RayEvaluator:
 
 def make_evaluator(kind: str, scenario: str | Scenario, workers: int | None = None,
                    ray_address: str | None = None, record_root: str | None = None,
-                   **env_kwargs) -> Evaluator:
+                   record_jitter_s: float = 0.0, **env_kwargs) -> Evaluator:
     """``"sequential"``, ``"process"`` (default) or ``"ray"``; with ``record_root`` every query
-    given a chunk id is recorded into that dataset."""
+    given a chunk id is recorded into that dataset (with ``record_jitter_s``: its plan jittered
+    per cycle, :attr:`tsc_algos.nes.NESConfig.record_jitter_s`)."""
+    rec = {"record_root": record_root, "record_jitter_s": record_jitter_s}
     if kind == "sequential":
-        return SequentialEvaluator(scenario, record_root=record_root, **env_kwargs)
+        return SequentialEvaluator(scenario, **rec, **env_kwargs)
     if kind == "process":
-        return ProcessPoolEvaluator(scenario, workers, record_root=record_root, **env_kwargs)
+        return ProcessPoolEvaluator(scenario, workers, **rec, **env_kwargs)
     if kind == "ray":
-        return RayEvaluator(scenario, workers, address=ray_address, record_root=record_root,
-                            **env_kwargs)
+        return RayEvaluator(scenario, workers, address=ray_address, **rec, **env_kwargs)
     raise ValueError(f"evaluator={kind!r}; valid: 'sequential', 'process', 'ray'")

@@ -102,6 +102,12 @@ class NESConfig:
     (a single-plan CMA-ES), before the periods are searched apart from its result, each
     green's step size carried over (tsc_algos.nes.cmaes); 0 = every period's greens from the
     first query (three times the parameters in the same budget)"""
+    record_jitter_s: float = 0.0
+    """per-cycle zero-sum Gaussian jitter (std, seconds per green) on every recorded query: the
+    member's plan runs with its greens moved cycle by cycle around it (each intersection's mean
+    noise removed, so its cycle is kept), so the dataset's actions vary within an episode; the
+    member's fitness is that jittered episode's. 0 = each query runs its plan unchanged (the
+    paper). Needs recorded queries (tsc nes, a single plan)"""
     seed: int = 0
     """seed of the perturbations and of the generations' SUMO seeds"""
     eval_seeds: tuple[int, ...] = HELDOUT_SEEDS
@@ -137,6 +143,13 @@ class NESConfig:
         if not (0.0 <= self.period_warmup < 1.0):
             raise ValueError(f"period_warmup={self.period_warmup!r}; expected a fraction of "
                              "the budget in [0, 1)")
+        if not (self.record_jitter_s >= 0 and np.isfinite(self.record_jitter_s)):
+            raise ValueError(f"record_jitter_s={self.record_jitter_s!r}; expected a finite "
+                             "value >= 0 seconds (0 = no jitter)")
+        if self.record_jitter_s > 0 and self.periods > 1:
+            raise ValueError(f"record_jitter_s={self.record_jitter_s}: a schedule's queries "
+                             f"(periods={self.periods}) are not recorded, so there is nothing to "
+                             "jitter")
         if not self.offset_sigma_s > 0:
             raise ValueError(f"offset_sigma_s={self.offset_sigma_s!r}; expected > 0 seconds")
         if self.method == "nes" and (self.pairs < 1 or self.budget < 2 * self.pairs):
