@@ -194,69 +194,83 @@ class BatchAugmentation(Transform):
         return int(transitions.batch_size[0] + self._shifts(transitions, steps).sum())
 
     @staticmethod
-    def remaining_schedule(action: torch.Tensor, codes: torch.Tensor, k: int,
+    def remaining_schedule(action: torch.Tensor, ran_steps: torch.Tensor, now: torch.Tensor,
                            delta_s: float) -> torch.Tensor:
-        """An agent's greens still to run from trace step ``k`` on, [P] seconds.
+        """The greens still to run from a trace step on, [..., P] seconds.
 
-        ``action`` [P]: the cycle's greens; ``codes`` [K]: the agent's phase code per trace step
-        (green index, -1 in a transition). A green is over (0) once the trace has left it; the
-        one running at step k keeps its green minus the steps it has run; later ones are whole.
+        ``action`` [..., P]: the cycle's greens; ``ran_steps`` [..., P]: how many trace steps
+        before this one each green has run; ``now`` [...]: the phase code at this step (green
+        index, -1 in a transition). A green is over (0) once the trace has left it; the one
+        running keeps its green minus the steps it has run; later ones are whole.
         """
-        out = action.clone()
-        before, now = codes[:k], int(codes[k])
-        for p in range(action.shape[0]):
-            ran = int((before == p).sum())
-            if ran and now != p:
-                out[p] = 0.0
-            else:
-                out[p] = (action[p] - ran * delta_s).clamp_min(0.0)
-        return out
+        p = torch.arange(action.shape[-1])
+        over = (ran_steps > 0) & (now[..., None] != p)
+        left = (action - ran_steps * delta_s).clamp_min(0.0)
+        return torch.where(over, torch.zeros_like(action), left)
 
     def expand(self, transitions: TensorDictBase, steps: TensorDictBase) -> TensorDict:
         d = float(self.delta_s)
         per_agent = self.mode == "per_agent"
         T = transitions.batch_size[0]
         first = transitions.clone().set("augment_k", torch.zeros(T, dtype=torch.int64))
-        runs = self._runs(transitions, steps)
-        shifts = self._shifts(transitions, steps)
+        act0 = transitions["agents", "action"]
+        N, P = act0.shape[-2:]
         if per_agent:
-            N = transitions["agents", "action"].shape[-2]
             first.set(("agents", "augment_valid"), torch.ones(T, N, dtype=torch.bool))
-        out, rows = [first], []
-        codes_all = steps["agents", "green"]
-        for t in np.flatnonzero(shifts).tolist():
-            start, length = int(transitions["trace", "start"][t]), int(
-                transitions["trace", "length"][t])
-            seg = steps[start:start + length]
-            dur = seg["duration_s"].double()
-            w_glob = -seg["reward"].double()              # [K] waiting per sampling step
-            w_loc = -seg["agents", "reward"].double()     # [K, N]
-            codes = codes_all[start:start + length]       # [K, N]
-            for k in range(1, int(shifts[t]) + 1):
-                row = transitions[t].clone()
-                rest = dur[k:].sum()
-                ell = rest / d
-                row["agents", "observation"] = seg["agents", "observation"][k]
-                act = row["agents", "action"].clone()
-                valid = torch.as_tensor(runs[t] > k)      # first green through step k
-                for j in range(act.shape[0]):
-                    if valid[j]:
-                        act[j, 0] -= k * d
-                    else:  # per_agent only: the agent's recorded remaining schedule
-                        act[j] = self.remaining_schedule(act[j], codes[:, j], k, d)
-                row["agents", "action"] = act
-                row["next", "reward"] = (-(w_glob[k:].sum()) / ell).float().reshape(1)
-                row["next", "agents", "reward"] = (-(w_loc[k:].sum(0)) / ell).float()[:, None]
-                row["cycle_s"] = rest.float().reshape(1)
-                row["trace", "start"] = torch.tensor(start + k)
-                row["trace", "length"] = torch.tensor(length - k)
-                row["augment_k"] = torch.tensor(k)
-                if per_agent:
-                    row["agents", "augment_valid"] = valid
-                rows.append(row)
-        if rows:
-            out.append(torch.stack(rows))
-        result = torch.cat(out)
+        runs = torch.as_tensor(self._runs(transitions, steps))             # [T, N]
+        shifts = torch.as_tensor(self._shifts(transitions, steps))         # [T]
+        M = int(shifts.sum())
+        if M == 0:
+            self.factor = 1.0
+            return first
+        # the rows in order: cycle by cycle, k = 1 .. shifts[t] within each
+        t_idx = torch.repeat_interleave(torch.arange(T), shifts)
+        k = torch.arange(M) - torch.repeat_interleave(shifts.cumsum(0) - shifts, shifts) + 1
+        start = transitions["trace", "start"].reshape(-1).long()
+        length = transitions["trace", "length"].reshape(-1).long()
+        # each cycle's trace as [T, K(, N)], padded with zeros past its length; suffix sums
+        # from step k on (per cycle, in double: the same sums the 1 / ell normalization needs)
+        K = int(length.max())
+        pos = torch.arange(K)
+        inside = pos[None] < length[:, None]                                 # [T, K]
+        rows_of = (start[:, None] + pos[None]).clamp_max(steps.batch_size[0] - 1)
+
+        def suffix(x: torch.Tensor) -> torch.Tensor:
+            x = x.double()[rows_of]
+            x = torch.where(inside.reshape(*inside.shape, *([1] * (x.ndim - 2))), x, 0.0)
+            return x.flip(1).cumsum(1).flip(1)
+
+        rest = suffix(steps["duration_s"])[t_idx, k]                          # [M] seconds
+        ell = rest / d
+        r_glob = suffix(-steps["reward"])[t_idx, k]                          # waiting from k on
+        r_loc = suffix(-steps["agents", "reward"])[t_idx, k]                 # [M, N]
+        rows = transitions[t_idx].clone()
+        s = start[t_idx] + k                                                 # steps row of k
+        rows["agents", "observation"] = steps["agents", "observation"][s]
+        valid = runs[t_idx] > k[:, None]                                     # first green to k
+        act = rows["agents", "action"].clone()
+        act[..., 0] = torch.where(valid, act[..., 0] - (k[:, None] * d).to(act.dtype),
+                                  act[..., 0])
+        if per_agent and not bool(valid.all()):
+            codes = steps["agents", "green"].long()[rows_of]                 # [T, K, N]
+            codes = torch.where(inside[..., None], codes, -1)
+            hot = (codes[..., None] == torch.arange(P)).long()               # [T, K, N, P]
+            ran = (hot.cumsum(1) - hot)[t_idx, k]                            # steps before k
+            now = codes[t_idx, k]                                            # [M, N]
+            left = self.remaining_schedule(act, ran.to(act.dtype), now, d)
+            act = torch.where(valid[..., None], act, left)
+        rows["agents", "action"] = act
+        rows["next", "reward"] = (-(r_glob) / ell).float().reshape(M, 1)
+        rows["next", "agents", "reward"] = (-(r_loc) / ell[:, None]).float()[..., None]
+        rows["cycle_s"] = rest.float().reshape(M, 1)
+        rows["trace", "start"] = s.to(transitions["trace", "start"].dtype).reshape(
+            rows["trace", "start"].shape)
+        rows["trace", "length"] = (length[t_idx] - k).to(
+            transitions["trace", "length"].dtype).reshape(rows["trace", "length"].shape)
+        rows["augment_k"] = k
+        if per_agent:
+            rows["agents", "augment_valid"] = valid
+        result = torch.cat([first, rows])
         self.factor = result.batch_size[0] / max(T, 1)
         return result
 
