@@ -50,6 +50,12 @@ from tsc_env.scenarios import get_scenario
 from tsc_env.seeds import HELDOUT_SEEDS as HELDOUT
 
 
+def _versus(value: float, reference: float) -> str:
+    """``"38.8% lower"`` / ``"10.1% higher"``: ``value`` against ``reference``."""
+    change = 100 * (value / reference - 1)
+    return f"{abs(change):.1f}% {'lower' if change <= 0 else 'higher'}"
+
+
 def to_plan(base: SignalPlan, geom: PlanGeometry, x: np.ndarray) -> SignalPlan:
     return base.with_vector(integer_members(geom, [geom.feasible_point(np.asarray(x, float))])[0])
 
@@ -264,7 +270,7 @@ def main() -> int:
             kv[1][0]["method"])):
         w = np.array([r["heldout"]["waiting_time_s"]["mean"] for r in rows])
         print(f"| {label} | {sorted(r['seed'] for r in rows)} | {w.mean():.2f} ± "
-              f"{w.std():.2f} | {100 * (1 - w.mean() / cur):.1f}% lower |")
+              f"{w.std():.2f} | {_versus(w.mean(), cur)} |")
     return 0
 
 
