@@ -523,3 +523,19 @@ def test_checkpoints_older_than_the_new_fields_resume_as_they_were_trained(small
         OfflineTrainer(root, plan, dataclasses.replace(tv, tv_states="phase_start"),
                        tmp_path / "b")
     assert OfflineTrainer(root, plan, tv, tmp_path / "b").state.iteration == 1
+
+
+def test_trainer_learns_the_plan_step_and_the_policy_keeps_it(small_dataset, tmp_path):
+    root, sc = small_dataset
+    cfg = OfflineConfig(iterations=20, eval_every=20, batch_size=8, bounded_projection="exact",
+                        critic_action="deviation", plan_step_s=8.0, lr_plan_step=0.05)
+    trainer = OfflineTrainer(root, sc.current_plan(), cfg, tmp_path / "m")
+    trainer.train()
+    shift = trainer.actors.plan_shift.detach()
+    assert shift.abs().max() > 0.1  # moved at its own rate (lr_actor alone: <= 20 * 1e-4)
+    policy = load_policy(tmp_path / "m" / "policy.pt")
+    assert policy.actors.plan_step_s == 8.0
+    torch.testing.assert_close(policy.actors.plan_shift, shift)
+    obs = torch.randn(4, *trainer.data["agents", "observation"].shape[1:])
+    with torch.no_grad():
+        torch.testing.assert_close(policy.actors(obs), trainer.actors(obs))

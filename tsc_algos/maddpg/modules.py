@@ -165,6 +165,15 @@ class BoundedActors(Actors):
     In shared-cycle mode the zero-sum rule matters: without it an actor can learn changes of the
     cycle that the env undoes by its projection (the NES data contains other cycles than the
     base plan's).
+
+    ``plan_step_s > 0`` (``"exact"`` only) adds a learned *state-independent* shift of each
+    green, ``plan_step_s tanh(plan_shift)`` (the parameter ``plan_shift`` [N, P], zero at the
+    start), before the projection: ``d = project(plan_step_s tanh(plan_shift) + delta tanh(f(o)))``
+    within ``+-(plan_step_s + delta)``. The actor then takes a fixed-plan step of up to
+    ``plan_step_s`` seconds, whose gradient is the critic's averaged over every state of the batch,
+    while its state-dependent part stays within ``delta``: a wide network bound instead lets
+    the critic's errors in single states swing the greens by the whole bound
+    (docs/offline.md, "A plan step in the actor").
     """
 
     @property
@@ -176,16 +185,27 @@ class BoundedActors(Actors):
 
     def __init__(self, obs_dims, n_greens, obs_norm, base_greens: torch.Tensor, delta_s: float,
                  hidden=(64, 64), projection: str = "centered",
-                 min_greens: torch.Tensor | None = None, max_greens: torch.Tensor | None = None):
+                 min_greens: torch.Tensor | None = None, max_greens: torch.Tensor | None = None,
+                 plan_step_s: float = 0.0):
         super().__init__(obs_dims, n_greens, obs_norm, hidden)
         if projection not in self.PROJECTIONS:
             raise ValueError(f"projection={projection!r}; valid: {list(self.PROJECTIONS)}")
+        if not (plan_step_s >= 0 and float(plan_step_s) < float("inf")):
+            raise ValueError(f"plan_step_s={plan_step_s!r}; expected seconds >= 0 (0: off)")
+        if plan_step_s > 0 and projection != "exact":
+            raise ValueError(f"plan_step_s={plan_step_s} needs projection='exact' (got "
+                             f"{projection!r}): only the exact projection keeps the shifted "
+                             "greens feasible")
         base = torch.as_tensor(base_greens, dtype=torch.float32)
         self.register_buffer("base", base)  # [N, P]
         self.delta_s = float(delta_s)
+        self.plan_step_s = float(plan_step_s)
         self.projection = projection
-        lo = -self.delta_s * torch.ones_like(base)
-        hi = self.delta_s * torch.ones_like(base)
+        if self.plan_step_s > 0:
+            self.plan_shift = nn.Parameter(torch.zeros_like(base))  # [N, P], tanh units
+        reach = self.delta_s + self.plan_step_s
+        lo = -reach * torch.ones_like(base)
+        hi = reach * torch.ones_like(base)
         if min_greens is not None:
             lo = torch.maximum(lo, torch.as_tensor(min_greens, dtype=torch.float32) - base)
         if max_greens is not None:
@@ -206,7 +226,10 @@ class BoundedActors(Actors):
         if n == 1:  # zero-sum: a single green has no freedom (its only deviation is 0)
             return self.base[j, :n] + 0.0 * t
         if self.projection == "exact":
-            d = project_zero_sum_box(self.delta_s * t, self.dev_low[j, :n], self.dev_high[j, :n])
+            u = self.delta_s * t
+            if self.plan_step_s > 0:
+                u = u + self.plan_step_s * torch.tanh(self.plan_shift[j, :n])
+            d = project_zero_sum_box(u, self.dev_low[j, :n], self.dev_high[j, :n])
             return self.base[j, :n] + d
         return self.base[j, :n] + 0.5 * self.delta_s * (t - t.mean(-1, keepdim=True))
 
@@ -220,7 +243,7 @@ class BoundedActors(Actors):
         super()._load_from_state_dict(state_dict, prefix, *args, **kwargs)
 
     def half_range(self, j: int) -> torch.Tensor:
-        """delta for every green (the band is base +- delta)."""
+        """delta for every green (the state-dependent band is base + plan step +- delta)."""
         return torch.full((self.n_greens[j],), self.delta_s, device=self.base.device)
 
 

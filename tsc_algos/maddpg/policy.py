@@ -44,6 +44,7 @@ def export_policy(actors: Actors, base_plan: SignalPlan, spec: DatasetSpec,
                "obs_dims": list(spec.obs_dims), "n_greens": list(spec.n_greens),
                "delta_s": getattr(actors, "delta_s", None),
                "projection": getattr(actors, "projection", None),
+               "plan_step_s": getattr(actors, "plan_step_s", 0.0),
                "base_plan": base_plan.to_json(),
                "spec": spec.to_dict(), "info": dict(info or {})}
     tmp = path.with_suffix(path.suffix + ".tmp")
@@ -163,7 +164,8 @@ def load_policy(path: str | os.PathLike, fallback: bool = True) -> DeployedPolic
     if data["kind"] == "bounded":
         actors = BoundedActors(data["obs_dims"], data["n_greens"], norm, torch.zeros(N, P),
                                data["delta_s"],
-                               projection=data.get("projection") or "centered")
+                               projection=data.get("projection") or "centered",
+                               plan_step_s=float(data.get("plan_step_s") or 0.0))
     else:
         actors = UnboundedActors(data["obs_dims"], data["n_greens"], norm, torch.zeros(N, P),
                                  torch.zeros(N, P))

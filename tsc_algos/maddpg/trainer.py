@@ -102,6 +102,12 @@ class OfflineConfig:
     actor_rows: str = field(default="all", metadata={"choices": ACTOR_ROWS})
     """rows the actor terms are averaged over: 'all' (every stored row, augmented ones included)
     or 'original' (the recorded cycle starts only: augmented rows then teach the critics only)"""
+    plan_step_s: float = 0.0
+    """bounded actors, exact projection: bound (s) of a learned state-independent shift of each
+    green on top of the state-dependent delta, the actor's own fixed-plan step (0: off;
+    docs/offline.md, "A plan step in the actor")"""
+    lr_plan_step: float = 1e-3
+    """Adam learning rate of the plan step's parameters (tanh units; with plan_step_s > 0)"""
     gamma: float = 0.9
     """discount factor per cycle"""
     lr_actor: float = 1e-4
@@ -174,7 +180,13 @@ class OfflineConfig:
                             ("actor_rows", ACTOR_ROWS)):
             if getattr(self, name) not in valid:
                 raise ValueError(f"{name}={getattr(self, name)!r}; valid: {list(valid)}")
-        for name in ("deviation_penalty", "bc_weight", "critic_warmup", "src_near_s"):
+        if self.plan_step_s > 0 and not (self.has("bounded")
+                                         and self.bounded_projection == "exact"):
+            raise ValueError(f"plan_step_s={self.plan_step_s} needs the bounded component with "
+                             f"bounded_projection='exact' (got components={self.components}, "
+                             f"bounded_projection={self.bounded_projection!r})")
+        for name in ("deviation_penalty", "bc_weight", "critic_warmup", "src_near_s",
+                     "plan_step_s", "lr_plan_step"):
             if getattr(self, name) < 0:
                 raise ValueError(f"{name}={getattr(self, name)}; expected >= 0")
         self.components = tuple(self.components)
@@ -188,6 +200,11 @@ class OfflineConfig:
 class TrainState:
     iteration: int = 0
     curve: list[dict] = field(default_factory=list)
+
+
+def _last(key) -> str:
+    """The last name of a (nested) key."""
+    return key[-1] if isinstance(key, tuple) else key
 
 
 def _lost_after(plan: SignalPlan, P: int) -> torch.Tensor:
@@ -355,7 +372,8 @@ class OfflineTrainer:
         if cfg.has("bounded"):
             actors = BoundedActors(spec.obs_dims, n_greens, self.obs_norm, self.base_greens,
                                    cfg.delta_s, projection=cfg.bounded_projection,
-                                   min_greens=lo_g, max_greens=hi_g)
+                                   min_greens=lo_g, max_greens=hi_g,
+                                   plan_step_s=cfg.plan_step_s)
         else:
             actors = UnboundedActors(spec.obs_dims, n_greens, self.obs_norm, lo_g, hi_g)
         scale = float(max(max(p.max_green_s) for p in plan))
@@ -390,8 +408,13 @@ class OfflineTrainer:
                                       bc_weight=cfg.bc_weight, actor_rows=cfg.actor_rows)
         self.loss.set_keys(reward=self.reward_key)
         self.updater = SoftUpdate(self.loss, tau=cfg.tau)
-        self.opt_actor = torch.optim.Adam(self.loss.actor_network_params.values(True, True),
-                                          lr=cfg.lr_actor)
+        actor_params = dict(self.loss.actor_network_params.items(True, True))
+        plan_keys = [k for k in actor_params if _last(k) == "plan_shift"]
+        groups = [{"params": [v for k, v in actor_params.items() if k not in plan_keys]}]
+        if plan_keys:  # the plan step learns at its own rate (tanh units, not weights)
+            groups.append({"params": [actor_params[k] for k in plan_keys],
+                           "lr": cfg.lr_plan_step})
+        self.opt_actor = torch.optim.Adam(groups, lr=cfg.lr_actor)
         self.opt_critic = torch.optim.Adam(self.loss.value_network_params.values(True, True),
                                            lr=cfg.lr_critic)
         if self.tv_net is not None:
