@@ -173,7 +173,7 @@ class BoundedActors(Actors):
     ``plan_step_s`` seconds, whose gradient is the critic's averaged over every state of the batch,
     while its state-dependent part stays within ``delta``: a wide network bound instead lets
     the critic's errors in single states swing the greens by the whole bound
-    (docs/offline.md, "A plan step in the actor").
+    (docs/offline.md, "Wide exploration and a wider bound").
     """
 
     @property

@@ -105,7 +105,7 @@ class OfflineConfig:
     plan_step_s: float = 0.0
     """bounded actors, exact projection: bound (s) of a learned state-independent shift of each
     green on top of the state-dependent delta, the actor's own fixed-plan step (0: off;
-    docs/offline.md, "A plan step in the actor")"""
+    docs/offline.md, "Wide exploration and a wider bound")"""
     lr_plan_step: float = 1e-3
     """Adam learning rate of the plan step's parameters (tanh units; with plan_step_s > 0)"""
     gamma: float = 0.9
