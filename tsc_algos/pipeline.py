@@ -3,10 +3,13 @@
 ``tsc pipeline --scenario arterial5 --out runs/pipeline`` runs, each stage resumable in its folder:
 
 1. ``nes/``: NES on the current plan (``--budget`` queries), the dataset of all queries;
-   with ``--explore-episodes K`` also ``explore/`` (K episodes of the NES plan with per-cycle
-   zero-sum noise) and ``data/`` (both datasets merged);
+   with ``--explore-episodes K`` (default 100; 0: none) also ``explore/`` (K episodes of the
+   NES plan with per-cycle zero-sum noise, std ``--explore-noise-s``, default 8 s) and
+   ``data/`` (both datasets merged);
 2. ``marl/``: offline MADDPG with the chosen components, from that data only, around the NES
-   plan (checkpoints are evaluated in separate worker processes);
+   plan (checkpoints are evaluated in separate worker processes). The defaults are the best
+   variant measured on arterial5's validation seeds (docs/offline.md, "Wide exploration and a
+   wider bound"): exact zero-sum projection, the critic on deviation / delta, delta 10 s;
 3. ``bench/``: current plan, NES plan, the trained controller, and baselines on held-out seeds;
 4. ``report.md``: the table and the figures, and what it ran with (``summary.json`` holds the
    same ``versions`` and ``machine``, :mod:`tsc_env.versions`).
@@ -21,7 +24,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from tsc_algos.data import OfflineDataset, explore
-from tsc_algos.maddpg.trainer import OfflineConfig, OfflineTrainer, process_evaluator
+from tsc_algos.maddpg.trainer import (
+    CRITIC_ACTIONS,
+    PROJECTIONS,
+    OfflineConfig,
+    OfflineTrainer,
+    process_evaluator,
+)
 from tsc_algos.nes.run import run_nes
 from tsc_algos.nes.trainer import FITNESS_METRICS, METHODS, NESConfig
 from tsc_env.bench import run_bench
@@ -60,11 +69,21 @@ class PipelineConfig:
     docs/offline.md (tsc train-offline's default is all four)"""
     mean_deviation_weight: float = OfflineConfig.mean_deviation_weight
     """weight of loss_mean_deviation (0: the paper's loss; docs/offline.md)"""
-    explore_episodes: int = 0
+    delta_s: float = 10.0
+    """bounded action's delta, seconds (tsc train-offline's default is 5; 10 s on the wide
+    exploration data is the best measured, docs/offline.md)"""
+    bounded_projection: str = field(default="exact",
+                                    metadata={"choices": PROJECTIONS})
+    """bounded actor's form (tsc train-offline's default is 'centered'; docs/offline.md)"""
+    critic_action: str = field(default="deviation",
+                               metadata={"choices": CRITIC_ACTIONS})
+    """units the critics see the greens in (tsc train-offline's default is 'max_green')"""
+    explore_episodes: int = 100
     """episodes of the NES plan with per-cycle zero-sum noise added to the offline data (stage
-    1b; simulator runs on top of budget, 0: the NES queries only)"""
-    explore_noise_s: float = 2.0
-    """standard deviation of the exploration noise per green and cycle, seconds"""
+    1b; simulator runs on top of budget; 0: the NES queries only)"""
+    explore_noise_s: float = 8.0
+    """standard deviation of the exploration noise per green and cycle, seconds (8 s: wide
+    enough for the plan steps the offline stage takes at delta 10 s, docs/offline.md)"""
     seed: int = NESConfig.seed
     """seed of both stages"""
     eval_seeds: tuple[int, ...] = HELDOUT_SEEDS
@@ -111,7 +130,9 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
     offline_cfg = OfflineConfig(components=tuple(components), iterations=iterations,
                                 eval_every=eval_every, seed=seed, eval_seeds=tuple(eval_seeds),
                                 scenario=str(scenario),
-                                mean_deviation_weight=mean_deviation_weight)
+                                mean_deviation_weight=mean_deviation_weight,
+                                delta_s=cfg.delta_s, bounded_projection=cfg.bounded_projection,
+                                critic_action=cfg.critic_action)
     trainer = OfflineTrainer(data_dir, nes_plan, offline_cfg, out / "marl",
                              evaluate_fn=process_evaluator(str(scenario), workers or 2))
     curve = trainer.train(progress=lambda it, logs: None)
@@ -125,7 +146,8 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
     lines = [f"# Pipeline report: {sc.name}", "",
              f"{'NES' if cfg.method == 'nes' else 'CMA-ES'}: {nes['queries']} queries "
              f"(budget {budget}, fitness {cfg.fitness}, seed {seed}); offline MADDPG: components "
-             f"{list(components)}, {iterations} iterations, dataset = the NES queries"
+             f"{list(components)}, delta {cfg.delta_s:g} s ({cfg.bounded_projection} projection, "
+             f"critic on {cfg.critic_action}), {iterations} iterations, dataset = the NES queries"
              + (f" and {cfg.explore_episodes} exploration episodes (noise "
                 f"{cfg.explore_noise_s} s)." if cfg.explore_episodes else " only."),
              f"Held-out SUMO seeds {list(eval_seeds)}; mean ± std over seeds.", "",
