@@ -36,7 +36,6 @@ def test_plan_step_shifts_the_plan_and_the_state_dependent_part_stays_within_del
     a = actors()
     with torch.no_grad():
         a.plan_shift.copy_(torch.tensor([[20.0, -20.0, 0.0], [-20.0, 20.0, 0.0]]))
-    with torch.no_grad():
         g = a(torch.zeros(1, 2, 3))[0]
     # tanh(20) = 1: +-10 s, zero-sum already, so the projection keeps it
     torch.testing.assert_close(g[0], torch.tensor([70.0, 30.0, 20.0]))

@@ -15,6 +15,7 @@ policy carries them).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import torch
@@ -190,7 +191,7 @@ class BoundedActors(Actors):
         super().__init__(obs_dims, n_greens, obs_norm, hidden)
         if projection not in self.PROJECTIONS:
             raise ValueError(f"projection={projection!r}; valid: {list(self.PROJECTIONS)}")
-        if not (plan_step_s >= 0 and float(plan_step_s) < float("inf")):
+        if not (math.isfinite(plan_step_s) and plan_step_s >= 0):
             raise ValueError(f"plan_step_s={plan_step_s!r}; expected seconds >= 0 (0: off)")
         if plan_step_s > 0 and projection != "exact":
             raise ValueError(f"plan_step_s={plan_step_s} needs projection='exact' (got "
