@@ -7,7 +7,11 @@ functional by ``LossModule.convert_to_functional`` with target parameters.
 Critic of agent i (centralized), with target networks (TorchRL ``SoftUpdate``)::
 
     y_i = r_i / scale + gamma * (1 - done) * Q'_i(s', mu'(s'))
-    loss_value = mean_i (Q_i(s, a) - y_i)^2
+    loss_value = mean_i mean_k (Q_ik(s, a) - y_i)^2
+
+With a critic ensemble (``CentralCritics(ensemble=K)``) every member k is regressed on y_i, and
+``Q_i`` in the target and in the actor's objective is the minimum over the members (clipped
+double Q for K = 2, SAC-N beyond); K = 1 is the single critic.
 
 ``r_i`` is read from a configurable key: the local or global reward, or SRC's surrogate
 (``("next", "agents", "reward_src")``). With truncated values, ``r_i`` is replaced by
@@ -174,6 +178,15 @@ class OfflineMADDPGLoss(LossModule):
         with params.to_module(critic):
             return critic(td).get(critic.out_keys[0])
 
+    def q_members(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """Every critic member's Q [B, N, K] (K = 1 without an ensemble): each is regressed on
+        the same targets; ``q_values`` is their minimum."""
+        critic = self.value_network
+        with self.value_network_params.to_module(critic):
+            if hasattr(critic.module, "members"):
+                return critic.module.members(obs, action)
+        return self.q_values(obs, action).unsqueeze(-1)
+
     def tv_phase_weights(self, td: TensorDictBase) -> torch.Tensor:
         """w [B, N, P] of the truncated values in the critic's reward (module docstring)."""
         act = td.get(self.tensor_keys.action)
@@ -250,8 +263,9 @@ class OfflineMADDPGLoss(LossModule):
         act = tensordict.get(self.tensor_keys.action)
         m_critic, m_actor = self.row_masks(tensordict)
         y = self.targets(tensordict)
-        q = self.q_values(obs, act)
-        loss_value = self._mean((q - y) ** 2, m_critic)
+        q_members = self.q_members(obs, act)                                  # [B, N, K]
+        q = q_members.amin(-1)
+        loss_value = self._mean(((q_members - y.unsqueeze(-1)) ** 2).mean(-1), m_critic)
 
         # actor: agent i's own action from its policy, the others' from the dataset; agent i's
         # Q alone by its critic (CentralCritics.agent: one network, not all N, per agent)

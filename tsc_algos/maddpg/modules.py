@@ -303,28 +303,48 @@ class CentralCritics(_ActionInput):
 
     ``action_norm`` (:func:`action_normalizer`) puts the greens in the units the critic learns
     in; the default, ``a / action_scale_s``, makes a 5-s deviation a 0.04 change of its input.
+
+    With ``ensemble`` = K > 1 each agent has K independently initialized critics: every member
+    regresses on the same targets (:meth:`members`, [..., N, K]), and the value the loss uses
+    for targets and for the actor (:meth:`forward`, :meth:`agent`) is their minimum, the
+    pessimistic estimate of clipped double Q (TD3) and SAC-N (An et al. 2021): where the data do
+    not pin Q down the members disagree and the minimum is low, so the actor is not drawn to
+    the critics' extrapolation.
     """
 
     def __init__(self, n_agents: int, obs_dim: int, n_greens_max: int, obs_norm: Normalizer,
                  action_scale_s: float, hidden: Sequence[int] = (256, 256),
-                 action_norm: Normalizer | None = None):
+                 action_norm: Normalizer | None = None, ensemble: int = 1):
         super().__init__()
+        if int(ensemble) < 1:
+            raise ValueError(f"ensemble={ensemble}; expected an integer >= 1 (critics per agent)")
         self.obs_norm = obs_norm
+        self.n_agents, self.ensemble = n_agents, int(ensemble)
         self._init_action_norm(n_agents, n_greens_max, action_scale_s, action_norm)
         d = n_agents * (obs_dim + n_greens_max)
-        self.nets = nn.ModuleList(mlp(d, 1, hidden) for _ in range(n_agents))
+        # agent j's members are nets[j * K : (j + 1) * K] (K = 1: nets[j], as before ensembles)
+        self.nets = nn.ModuleList(mlp(d, 1, hidden) for _ in range(n_agents * self.ensemble))
 
     def features(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         o = self.obs_norm(obs).flatten(-2)
         a = self.action_norm(action).flatten(-2)
         return torch.cat([o, a], dim=-1)
 
-    def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+    def members(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """Every member's Q [..., N, K]."""
         x = self.features(obs, action)
-        return torch.cat([net(x) for net in self.nets], dim=-1)
+        q = torch.cat([net(x) for net in self.nets], dim=-1)
+        return q.unflatten(-1, (self.n_agents, self.ensemble))
+
+    def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """Q [..., N]: the minimum over each agent's members (K = 1: its critic)."""
+        return self.members(obs, action).amin(-1)
 
     def agent(self, obs: torch.Tensor, action: torch.Tensor, j: int) -> torch.Tensor:
-        return self.nets[j](self.features(obs, action)).squeeze(-1)
+        """Agent ``j``'s Q [...] (the minimum over its members) without running the others."""
+        x = self.features(obs, action)
+        K = self.ensemble
+        return torch.cat([net(x) for net in self.nets[j * K:(j + 1) * K]], dim=-1).amin(-1)
 
 
 class TruncatedValueNet(_ActionInput):

@@ -108,6 +108,9 @@ class OfflineConfig:
     docs/offline.md, "Wide exploration and a wider bound")"""
     lr_plan_step: float = 1e-3
     """Adam learning rate of the plan step's parameters (tanh units; with plan_step_s > 0)"""
+    critic_ensemble: int = 1
+    """critics per agent (K): each member is regressed on the same targets, the targets and the
+    actor use their minimum (clipped double Q, SAC-N's pessimism); 1: one critic, the paper's"""
     gamma: float = 0.9
     """discount factor per cycle"""
     lr_actor: float = 1e-4
@@ -185,6 +188,8 @@ class OfflineConfig:
             raise ValueError(f"plan_step_s={self.plan_step_s} needs the bounded component with "
                              f"bounded_projection='exact' (got components={self.components}, "
                              f"bounded_projection={self.bounded_projection!r})")
+        if int(self.critic_ensemble) != self.critic_ensemble or self.critic_ensemble < 1:
+            raise ValueError(f"critic_ensemble={self.critic_ensemble}; expected an integer >= 1")
         for name in ("deviation_penalty", "bc_weight", "critic_warmup", "src_near_s",
                      "plan_step_s", "lr_plan_step"):
             if getattr(self, name) < 0:
@@ -383,7 +388,8 @@ class OfflineTrainer:
         self.action_norm = self._action_norm(cfg, self.recorded["agents", "action"],
                                              self.base_greens, lo_g, hi_g, real, scale)
         self.actors = actors  # the loss wraps both in TensorDictModules with its keys
-        self.critics = CentralCritics(N, D, P, self.obs_norm, scale, action_norm=self.action_norm)
+        self.critics = CentralCritics(N, D, P, self.obs_norm, scale, action_norm=self.action_norm,
+                                      ensemble=cfg.critic_ensemble)
         self.tv_net = (TruncatedValueNet(N, D, P, self.obs_norm, scale,
                                          action_norm=self.action_norm)
                        if cfg.has("tv") else None)
