@@ -5,8 +5,10 @@ evaluations of what it wrote."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
+import pytest
 from conftest import assert_run_environment
 
 from tsc_algos.cli import main
@@ -15,6 +17,7 @@ from tsc_env import CycleSignalEnv, SignalPlan
 from tsc_env.scenarios import get_scenario
 
 EVAL_SEEDS = (10_000, 10_001, 10_002)  # the pipeline's held-out seeds (its default)
+VALIDATION_SEEDS = (20_000, 20_001, 20_002)  # its checkpoints' seeds (its default)
 
 
 def plan_episode(sc, plan, seed) -> dict:
@@ -58,6 +61,11 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
     assert [r["iteration"] for r in curve] == [2, 4]
     assert all(r["waiting_time_s"] > 0 for r in curve)  # evaluated in separate processes
     assert all(r["delay_s"] > 0 and r["travel_time_s"] > 0 for r in curve)  # and RESCO's
+    # the shipped controller is the checkpoint best on the validation seeds, a copy of it
+    best = min(curve, key=lambda r: (r["waiting_time_s"], r["iteration"]))
+    assert (out / "marl" / "chosen.pt").read_bytes() == Path(best["policy"]).read_bytes()
+    assert f"- iteration {best['iteration']}: {best['waiting_time_s']:.2f} s (chosen)" in report
+    assert f"validation seeds {list(VALIDATION_SEEDS)}" in report
     assert "Pipeline report" in capsys.readouterr().out
     summary = json.loads((out / "summary.json").read_text())
     assert_run_environment(summary)
@@ -71,7 +79,7 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
     sc = get_scenario(scenario)
     episodes = json.loads((out / "bench" / "results.json").read_text())["episodes"]
     nes_plan = SignalPlan.load(out / "nes" / "plan.json")
-    policy = load_policy(out / "marl" / "policy.pt")
+    policy = load_policy(out / "marl" / "chosen.pt")
     assert policy.base_plan == nes_plan  # offline MADDPG is bounded around the NES plan
     # with the pipeline's defaults: the exact projection, delta 10 s
     assert policy.actors.projection == "exact" and policy.actors.delta_s == 10.0
@@ -79,7 +87,7 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
     rows = {"NES plan": [], "offline MADDPG": [], "current": []}
     moved = False
     nes_c = f"plan:{out / 'nes' / 'plan.json'}"
-    marl_c = f"policy:{out / 'marl' / 'policy.pt'}"
+    marl_c = f"policy:{out / 'marl' / 'chosen.pt'}"
 
     def row(controller, seed):
         return episodes[f"{scenario}|{controller}|{seed}"]
@@ -101,7 +109,34 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
     # the actors ran (their requests are not the NES plan's greens; after 4 iterations they
     # are within half a second of them, so the executed, rounded greens may be the plan's)
     assert moved
+    # the curve's numbers are the validation seeds' (never the held-out ones)
+    val = [policy_episode(sc, policy, s)[0]["waiting_time_s"] for s in VALIDATION_SEEDS]
+    assert np.mean(val) == pytest.approx(best["waiting_time_s"], rel=1e-9)
     for name, runs in rows.items():
         w = np.array([r["waiting_time_s"] for r in runs])
         line = next(ln for ln in report.splitlines() if ln.startswith(f"| {name} |"))
         assert line.startswith(f"| {name} | {w.mean():.2f} ± "), (line, w)
+
+
+def test_checkpoint_choice_is_the_lowest_validation_mean():
+    from tsc_algos.pipeline import choose_checkpoint
+
+    curve = [{"iteration": 1000, "waiting_time_s": 48.0, "delay_s": 60.0},
+             {"iteration": 2000, "waiting_time_s": 47.5, "delay_s": 61.0},
+             {"iteration": 3000, "waiting_time_s": 47.5, "delay_s": 59.0},
+             {"iteration": 4000, "waiting_time_s": float("nan"), "delay_s": 58.0}]
+    assert choose_checkpoint(curve)["iteration"] == 2000  # the earliest of equal ones
+    assert choose_checkpoint(curve, "delay_s")["iteration"] == 4000
+    assert choose_checkpoint(curve, "objective")["iteration"] == 2000  # waiting for 'objective'
+    with pytest.raises(ValueError, match="no checkpoint has a waiting_time_s"):
+        choose_checkpoint([{"iteration": 10}])
+
+
+def test_validation_seeds_must_not_overlap_the_reported_seeds():
+    from tsc_algos.pipeline import PipelineConfig
+
+    with pytest.raises(ValueError, match=r"share \[10001\] with eval_seeds"):
+        PipelineConfig(validation_seeds=(20000, 10001))
+    with pytest.raises(ValueError, match="validation_seeds is empty"):
+        PipelineConfig(validation_seeds=())
+    assert PipelineConfig().validation_seeds == VALIDATION_SEEDS

@@ -7,10 +7,12 @@
    NES plan with per-cycle zero-sum noise, std ``--explore-noise-s``, default 8 s) and
    ``data/`` (both datasets merged);
 2. ``marl/``: offline MADDPG with the chosen components, from that data only, around the NES
-   plan (checkpoints are evaluated in separate worker processes). The defaults are the best
+   plan. Every checkpoint is evaluated on the *validation* seeds (in separate worker processes)
+   and the best one is shipped as ``marl/chosen.pt``: the held-out seeds only ever see the one
+   controller chosen without them (``--validation-seeds``). The defaults are the best
    variant measured on arterial5's validation seeds (docs/offline.md, "Wide exploration and a
    wider bound"): exact zero-sum projection, the critic on deviation / delta, delta 10 s;
-3. ``bench/``: current plan, NES plan, the trained controller, and baselines on held-out seeds;
+3. ``bench/``: current plan, NES plan, the chosen controller, and baselines on held-out seeds;
 4. ``report.md``: the table and the figures, and what it ran with (``summary.json`` holds the
    same ``versions`` and ``machine``, :mod:`tsc_env.versions`).
 """
@@ -19,6 +21,9 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
+import os
+import shutil
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,7 +41,7 @@ from tsc_algos.nes.trainer import FITNESS_METRICS, METHODS, NESConfig
 from tsc_env.bench import run_bench
 from tsc_env.plan import SignalPlan
 from tsc_env.scenarios import get_scenario
-from tsc_env.seeds import HELDOUT_SEEDS
+from tsc_env.seeds import HELDOUT_SEEDS, VALIDATION_SEEDS
 from tsc_env.util import atomic_write_text
 from tsc_env.versions import run_environment
 
@@ -87,7 +92,11 @@ class PipelineConfig:
     seed: int = NESConfig.seed
     """seed of both stages"""
     eval_seeds: tuple[int, ...] = HELDOUT_SEEDS
-    """held-out SUMO seeds: NES's final evaluation, the checkpoints' and the report's"""
+    """held-out SUMO seeds: NES's final evaluation and the report's"""
+    validation_seeds: tuple[int, ...] = VALIDATION_SEEDS
+    """SUMO seeds the offline checkpoints are evaluated on; the best (lowest mean of the
+    fitness metric, waiting time for 'objective') is shipped and reported. Must not overlap
+    eval_seeds: a choice made on the report's seeds would bias it"""
     baselines: tuple[str, ...] = ("webster", "max-pressure", "actuated")
     """controllers of the report besides the current plan, the NES plan and the offline
     controller (comma-separated; tsc bench's names)"""
@@ -95,7 +104,16 @@ class PipelineConfig:
     def __post_init__(self) -> None:
         self.components = tuple(self.components)
         self.eval_seeds = tuple(self.eval_seeds)
+        self.validation_seeds = tuple(self.validation_seeds)
         self.baselines = tuple(self.baselines)
+        if not self.validation_seeds:
+            raise ValueError("validation_seeds is empty: the checkpoints need seeds to be "
+                             "chosen on")
+        shared = sorted(set(self.validation_seeds) & set(self.eval_seeds))
+        if shared:
+            raise ValueError(f"validation_seeds {list(self.validation_seeds)} share {shared} "
+                             f"with eval_seeds {list(self.eval_seeds)}: the checkpoint would be "
+                             "chosen on the seeds it is reported on")
 
 
 def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | None = None, *,
@@ -128,7 +146,8 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
 
     say(f"stage 2: offline MADDPG ({','.join(components) or 'plain'}), {iterations} iterations")
     offline_cfg = OfflineConfig(components=tuple(components), iterations=iterations,
-                                eval_every=eval_every, seed=seed, eval_seeds=tuple(eval_seeds),
+                                eval_every=eval_every, seed=seed,
+                                eval_seeds=cfg.validation_seeds,
                                 scenario=str(scenario),
                                 mean_deviation_weight=mean_deviation_weight,
                                 delta_s=cfg.delta_s, bounded_projection=cfg.bounded_projection,
@@ -136,10 +155,16 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
     trainer = OfflineTrainer(data_dir, nes_plan, offline_cfg, out / "marl",
                              evaluate_fn=process_evaluator(str(scenario), workers or 2))
     curve = trainer.train(progress=lambda it, logs: None)
+    chosen = choose_checkpoint(curve, cfg.fitness)
+    policy_path = out / "marl" / "chosen.pt"
+    _copy_atomic(Path(chosen["policy"]), policy_path)
+    metric = _choice_metric(cfg.fitness)
+    say(f"chosen checkpoint: iteration {chosen['iteration']} ({metric} "
+        f"{chosen[metric]:.2f} on validation seeds {list(cfg.validation_seeds)})")
 
     say("stage 3: evaluation on held-out seeds")
     controllers = ["current", f"plan:{out / 'nes' / 'plan.json'}",
-                   f"policy:{out / 'marl' / 'policy.pt'}", *baselines]
+                   f"policy:{policy_path}", *baselines]
     bench = run_bench([str(scenario)], controllers, list(eval_seeds), out / "bench",
                       workers=workers)
     names = {controllers[1]: "NES plan", controllers[2]: "offline MADDPG"}
@@ -157,8 +182,11 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
         lines.append(f"| {name} | {row['waiting_time_s']['mean']:.2f} ± "
                      f"{row['waiting_time_s']['std']:.2f} | {row['delay_s']['mean']:.2f} | "
                      f"{row['travel_time_s']['mean']:.2f} |")
-    lines += ["", "Offline MADDPG learning curve (mean held-out waiting time of checkpoints):", ""]
-    lines += [f"- iteration {r['iteration']}: {r.get('waiting_time_s', float('nan')):.2f} s"
+    lines += ["", f"Offline MADDPG checkpoints, mean {metric} on the validation seeds "
+              f"{list(cfg.validation_seeds)} (the table's row is the one marked, chosen on "
+              "these):", ""]
+    lines += [f"- iteration {r['iteration']}: {r.get(metric, float('nan')):.2f} s"
+              + (" (chosen)" if r["iteration"] == chosen["iteration"] else "")
               for r in curve]
     lines += ["", "Figures: `nes/figures/*.png`, `bench/waiting_time.png`."]
     env = run_environment()
@@ -166,6 +194,28 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
     lines += ["", f"Ran with: {', '.join(f'{k} {v}' for k, v in vers.items() if v is not None)}; "
               f"machine: {mach['platform']}, {mach['cpu_count']} CPUs."]
     atomic_write_text(out / "report.md", "\n".join(lines) + "\n")
-    summary = {"nes": nes, "curve": curve, "bench": bench, **env}
+    summary = {"nes": nes, "curve": curve, "chosen_checkpoint": chosen, "bench": bench, **env}
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1, default=str))
     return summary
+
+
+def _choice_metric(fitness: str) -> str:
+    return fitness if fitness in ("waiting_time_s", "delay_s", "travel_time_s") else (
+        "waiting_time_s")
+
+
+def choose_checkpoint(curve: list[dict], fitness: str = "waiting_time_s") -> dict:
+    """The curve's row with the lowest validation mean of ``fitness`` (waiting time for
+    'objective'); the earliest of equal ones. Rows without a finite value are never chosen."""
+    metric = _choice_metric(fitness)
+    rows = [r for r in curve if math.isfinite(r.get(metric, math.nan))]
+    if not rows:
+        raise ValueError(f"no checkpoint has a {metric} to choose on (curve of {len(curve)} "
+                         "rows; were the checkpoints evaluated?)")
+    return min(rows, key=lambda r: (r[metric], r["iteration"]))
+
+
+def _copy_atomic(src: Path, dst: Path) -> None:
+    tmp = dst.with_suffix(dst.suffix + ".tmp")
+    shutil.copyfile(src, tmp)
+    os.replace(tmp, dst)
