@@ -205,3 +205,35 @@ def test_env_co2_rewards(tiny_arterial5):
         assert all(i["reward_co2_global"] == infos1[a]["reward_co2_global"]
                    for a, i in infos.items())
     assert runs["co2"][1] == runs["global"][1] == runs["co2-local"][1]
+
+
+def _episode(sc, seed, **kwargs):
+    env = CycleSignalEnv(sc, **kwargs)
+    try:
+        env.reset(seed=seed)
+        rewards = []
+        while env.agents:
+            _, r, _, _, _ = env.step({a: env.base_plan[a].greens_s for a in env.agents})
+            rewards.append(r)
+        return env.episode_metrics, rewards, env.sumo_config(seed).command()
+    finally:
+        env.close()
+
+
+def test_env_without_the_emissions_device_runs_the_same_traffic(tiny_arterial5):
+    """``emissions=False`` (what NES queries, data collection and checkpoint evaluation use):
+    the same rewards and traffic metrics, NaN emission metrics, no device on SUMO's command."""
+    on, r_on, cmd_on = _episode(tiny_arterial5, 2)
+    off, r_off, cmd_off = _episode(tiny_arterial5, 2, emissions=False)
+    assert "--device.emissions.probability" in cmd_on
+    assert "--device.emissions.probability" not in cmd_off
+    assert r_on == r_off
+    for k in OLD_METRICS:
+        assert getattr(on, k) == getattr(off, k), k
+    assert all(math.isnan(getattr(off, k)) for k in EMISSION_METRICS)
+
+
+@pytest.mark.parametrize("bad", [0, "no", None])
+def test_env_refuses_a_non_bool_emissions(tiny_arterial5, bad):
+    with pytest.raises(ValueError, match=r"emissions=.*expected True"):
+        CycleSignalEnv(tiny_arterial5, emissions=bad)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import json
+import math
 import os
 
 import numpy as np
@@ -133,7 +134,10 @@ def test_dead_worker_is_replaced_and_its_query_retried(tiny_scenario, tmp_path):
     finally:
         ev.close()
     assert ev.restarts >= 1
-    assert len(runs) == 3 and len({r.metrics for r in runs}) == 1
+    # the same query three times: the same metrics (as JSON: NES queries run without the
+    # emissions device, whose NaN metrics never compare equal)
+    assert len(runs) == 3 and len({json.dumps(r.metrics.to_dict()) for r in runs}) == 1
+    assert math.isnan(runs[0].metrics.co2_g) and runs[0].metrics.waiting_time_s > 0
 
 
 def test_cli_nes_writes_plan_figures_log_and_summary(tmp_path, capsys, short_arterial5_cfg):

@@ -71,6 +71,10 @@ Arguments of :class:`CycleSignalEnv`:
                   has none yet in the episode). The agent's own last greens and the time
                   fraction are not camera data and stay current. Rewards are never affected
 ``missing_flag``  append the missing flag to every observation (default: only with ``faults``)
+``emissions``     SUMO's emissions device on every vehicle (default ``True``): the episode's
+                  CO2 / fuel / NOx metrics. ``False`` leaves them NaN and runs SUMO about 20%
+                  faster with the same traffic (the device only records); the stages that only
+                  read waiting (NES queries, exploration, checkpoint evaluation) turn it off
 ``backend``       ``"auto"`` (default): libsumo for the first live env in the process, traci
                   for the others (a :class:`~tsc_env.simulation.BackendFallbackWarning`, once
                   per env); ``"libsumo"`` (one live env per process) or ``"traci"``
@@ -197,6 +201,7 @@ class CycleSignalEnv(ParallelEnv):
         warmup_s: int | None = None,
         seed: int | None = None,
         backend: str = "auto",
+        emissions: bool = True,
         faults: FaultModel | str | None = None,
         fault_fill: str = "zeros",
         missing_flag: bool | None = None,
@@ -209,7 +214,12 @@ class CycleSignalEnv(ParallelEnv):
         self._resolve_timing(delta_s, warmup_s)
         self._resolve_outputs(reward, observation, fault_model, fault_fill, missing_flag,
                               record_trace, infos)
+        if not isinstance(emissions, bool):
+            raise ValueError(f"emissions={emissions!r}; expected True (SUMO's emissions device on "
+                             "every vehicle: the emission metrics) or False (NaN emission "
+                             "metrics, ~20% faster SUMO runs, the same traffic)")
         self.backend = backend
+        self.emissions = emissions
         self.render_mode = None
         self._build_agent_specs()
         self._build_spaces()
@@ -404,7 +414,7 @@ class CycleSignalEnv(ParallelEnv):
             tripinfo_file=str(self._workdir / "tripinfo.xml"),
             statistics_file=str(self._workdir / "statistics.xml"),
             time_to_teleport_s=sc.time_to_teleport_s, extra_args=sc.sumo_args,
-            backend=self.backend)
+            backend=self.backend, emissions=self.emissions)
 
     def _start_config(self, seed: int) -> SimulationConfig:
         """:meth:`sumo_config` with the backend this run uses (``"auto"`` resolved now: traci

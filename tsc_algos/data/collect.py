@@ -102,9 +102,13 @@ def _source_env(sc: Scenario, source, seed: int, episode: int, env_kwargs: dict)
 
 def record_episode(root: str, chunk_id: str, scenario: str | Scenario, source, seed: int,
                    episode: int = 0, env_kwargs: dict | None = None) -> EpisodeResult:
-    """Run one episode of ``source`` with traces and write it as chunk ``chunk_id``."""
+    """Run one episode of ``source`` with traces and write it as chunk ``chunk_id``.
+
+    SUMO's emissions device is off unless ``env_kwargs`` turns it on: the data never use the
+    emission metrics, and without the device SUMO runs ~20% faster with the same traffic."""
     sc = get_scenario(scenario)
-    env, policy, info = _source_env(sc, source, seed, episode, dict(env_kwargs or {}))
+    env, policy, info = _source_env(sc, source, seed, episode,
+                                    {"emissions": False, **(env_kwargs or {})})
     try:
         cycles: list[dict] = []
         result = run_episode(env, policy, seed, on_step=lambda t: cycles.append(

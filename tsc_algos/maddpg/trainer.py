@@ -556,8 +556,10 @@ class OfflineTrainer:
 
 def _evaluate_policy(scenario: str, policy_path: str, seed: int) -> dict[str, float]:
     """The metrics of one episode of the exported policy, run around its base plan (its shared
-    cycle and warm-up plan), as ``tsc bench`` runs ``policy:PATH``."""
-    return run_controller(scenario, f"policy:{policy_path}", seed).metrics.to_dict()
+    cycle and warm-up plan), as ``tsc bench`` runs ``policy:PATH`` (without SUMO's emissions
+    device: the curve has no emission metrics, and SUMO runs ~20% faster)."""
+    return run_controller(scenario, f"policy:{policy_path}", seed,
+                          emissions=False).metrics.to_dict()
 
 
 CURVE_METRICS = ("waiting_time_s", "delay_s", "travel_time_s")

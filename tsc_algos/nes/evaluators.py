@@ -47,7 +47,10 @@ def _query(scenario: Scenario, plan_json: str, seed: int, env_kwargs: dict,
 
         return record_plan_episode(record_root, record[0], scenario, plan_json, seed, record[1],
                                    env_kwargs, jitter_s=record_jitter_s)
-    return run_plan(scenario, load_plan_or_schedule(plan_json), seed, **env_kwargs)
+    # the fitness is never an emission metric: SUMO runs without its emissions device (~20%
+    # faster, the same traffic) unless env_kwargs asks for it
+    return run_plan(scenario, load_plan_or_schedule(plan_json), seed,
+                    **{"emissions": False, **env_kwargs})
 
 
 def _records(plans, record):
