@@ -83,7 +83,8 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
     assert policy.base_plan == nes_plan  # offline MADDPG is bounded around the NES plan
     # with the pipeline's defaults: the exact projection, delta 10 s
     assert policy.actors.projection == "exact" and policy.actors.delta_s == 10.0
-    assert "delta 10 s (exact projection, critic on deviation)" in report
+    assert ("delta 10 s (exact projection, critic on deviation, 2 critic(s) per agent)"
+            in report)
     rows = {"NES plan": [], "offline MADDPG": [], "current": []}
     moved = False
     nes_c = f"plan:{out / 'nes' / 'plan.json'}"

@@ -11,7 +11,8 @@
    and the best one is shipped as ``marl/chosen.pt``: the held-out seeds only ever see the one
    controller chosen without them (``--validation-seeds``). The defaults are the best
    variant measured on arterial5's validation seeds (docs/offline.md, "Wide exploration and a
-   wider bound"): exact zero-sum projection, the critic on deviation / delta, delta 10 s;
+   wider bound" and "A critic ensemble"): exact zero-sum projection, the critic on deviation /
+   delta, two critics per agent (their minimum), delta 10 s;
 3. ``bench/``: current plan, NES plan, the chosen controller, and baselines on held-out seeds;
 4. ``report.md``: the table and the figures, and what it ran with (``summary.json`` holds the
    same ``versions`` and ``machine``, :mod:`tsc_env.versions`).
@@ -83,6 +84,9 @@ class PipelineConfig:
     critic_action: str = field(default="deviation",
                                metadata={"choices": CRITIC_ACTIONS})
     """units the critics see the greens in (tsc train-offline's default is 'max_green')"""
+    critic_ensemble: int = 2
+    """critics per agent, their minimum in targets and actor (tsc train-offline's default is 1;
+    2 is the best measured on arterial5's validation seeds, docs/offline.md)"""
     explore_episodes: int = 100
     """episodes of the NES plan with per-cycle zero-sum noise added to the offline data (stage
     1b; simulator runs on top of budget; 0: the NES queries only)"""
@@ -151,7 +155,8 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
                                 scenario=str(scenario),
                                 mean_deviation_weight=mean_deviation_weight,
                                 delta_s=cfg.delta_s, bounded_projection=cfg.bounded_projection,
-                                critic_action=cfg.critic_action)
+                                critic_action=cfg.critic_action,
+                                critic_ensemble=cfg.critic_ensemble)
     trainer = OfflineTrainer(data_dir, nes_plan, offline_cfg, out / "marl",
                              evaluate_fn=process_evaluator(str(scenario), workers or 2))
     curve = trainer.train(progress=lambda it, logs: None)
@@ -172,7 +177,8 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
              f"{'NES' if cfg.method == 'nes' else 'CMA-ES'}: {nes['queries']} queries "
              f"(budget {budget}, fitness {cfg.fitness}, seed {seed}); offline MADDPG: components "
              f"{list(components)}, delta {cfg.delta_s:g} s ({cfg.bounded_projection} projection, "
-             f"critic on {cfg.critic_action}), {iterations} iterations, dataset = the NES queries"
+             f"critic on {cfg.critic_action}, {cfg.critic_ensemble} critic(s) per agent), "
+             f"{iterations} iterations, dataset = the NES queries"
              + (f" and {cfg.explore_episodes} exploration episodes (noise "
                 f"{cfg.explore_noise_s} s)." if cfg.explore_episodes else " only."),
              f"Held-out SUMO seeds {list(eval_seeds)}; mean ± std over seeds.", "",
