@@ -16,7 +16,7 @@ import pytest
 from tsc_env import CycleSignalEnv
 from tsc_env.bench.report import TABLE_METRICS, write_tables
 from tsc_env.controllers import run_actuated
-from tsc_env.metrics import EMISSION_METRICS, METRIC_NAMES, episode_metrics
+from tsc_env.metrics import EMISSION_METRICS, METRIC_NAMES, EpisodeMetrics, episode_metrics
 from tsc_env.network import network_edges
 from tsc_env.rewards import co2_cycle_reward, needs_co2, resolve_reward
 from tsc_env.simulation import EDGE_CO2, LANE_QUEUE, Simulation, sumo_binary
@@ -237,3 +237,13 @@ def test_env_without_the_emissions_device_runs_the_same_traffic(tiny_arterial5):
 def test_env_refuses_a_non_bool_emissions(tiny_arterial5, bad):
     with pytest.raises(ValueError, match=r"emissions=.*expected True"):
         CycleSignalEnv(tiny_arterial5, emissions=bad)
+
+
+def test_metrics_without_emissions_compare_equal():
+    """The same run twice: equal metrics and one hash, NaN (not measured) equal to NaN; a
+    different value is not equal."""
+    a = EpisodeMetrics(50.0, 60.0, 100.0, 10, 9, 0, 0, 250.0)
+    b = EpisodeMetrics(50.0, 60.0, 100.0, 10, 9, 0, 0, 250.0)
+    assert math.isnan(a.co2_g) and a == b and len({a, b}) == 1
+    assert a != dataclasses.replace(b, co2_g=1.0) and a != dataclasses.replace(b, arrived=8)
+    assert a != a.to_dict()

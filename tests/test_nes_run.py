@@ -134,9 +134,9 @@ def test_dead_worker_is_replaced_and_its_query_retried(tiny_scenario, tmp_path):
     finally:
         ev.close()
     assert ev.restarts >= 1
-    # the same query three times: the same metrics (as JSON: NES queries run without the
-    # emissions device, whose NaN metrics never compare equal)
-    assert len(runs) == 3 and len({json.dumps(r.metrics.to_dict()) for r in runs}) == 1
+    # the same query three times: the same metrics (NES queries run without the emissions
+    # device: NaN emission metrics, equal as "not measured")
+    assert len(runs) == 3 and len({r.metrics for r in runs}) == 1
     assert math.isnan(runs[0].metrics.co2_g) and runs[0].metrics.waiting_time_s > 0
 
 

@@ -35,11 +35,15 @@ from __future__ import annotations
 import math
 import os
 import xml.etree.ElementTree as ET
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class EpisodeMetrics:
+    """One episode's metrics (module docstring). Two are equal (and hash alike) when every
+    metric is, a NaN (not measured, e.g. the emissions of a run without SUMO's emissions
+    device) equal to a NaN: the same run twice gives equal metrics."""
+
     waiting_time_s: float
     delay_s: float
     travel_time_s: float
@@ -57,6 +61,18 @@ class EpisodeMetrics:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+    def _key(self) -> tuple:
+        return tuple(None if isinstance(v, float) and math.isnan(v) else v
+                     for v in (getattr(self, f.name) for f in fields(self)))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, EpisodeMetrics):
+            return NotImplemented
+        return self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
 
 
 METRIC_NAMES = tuple(EpisodeMetrics.__dataclass_fields__)
