@@ -32,6 +32,8 @@ from pathlib import Path
 
 from common import stamp, write_json
 
+from tsc_env.metrics import EMISSION_METRICS, METRIC_NAMES
+
 DEFAULT_PLAN = "benchmarks/results/artifacts/arterial5-offline/plan.json"
 
 
@@ -66,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
             times[mode].append(wall)
             metrics[mode] = m
     same = all(metrics["emissions_on"][k] == metrics["emissions_off"][k]
-               for k in ("waiting_time_s", "delay_s", "travel_time_s", "arrived"))
+               for k in METRIC_NAMES if k not in EMISSION_METRICS)
     best = {k: min(v) for k, v in times.items()}
     out = {**stamp(), "scenario": args.scenario, "plan": args.plan, "seed": args.seed,
            "repeats": args.repeats, "wall_s": times, "best_wall_s": best,

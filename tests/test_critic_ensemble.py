@@ -105,10 +105,9 @@ def test_actor_objective_is_the_minimum_over_members():
 def test_bad_ensemble_size_is_refused(bad):
     with pytest.raises(ValueError, match="critic_ensemble"):
         OfflineConfig(critic_ensemble=bad)
-    if bad < 1:
-        with pytest.raises(ValueError, match="ensemble"):
-            CentralCritics(N, D, P, Normalizer(torch.zeros(N, D), torch.ones(N, D)), 120.0,
-                           ensemble=bad)
+    with pytest.raises(ValueError, match="ensemble"):
+        CentralCritics(N, D, P, Normalizer(torch.zeros(N, D), torch.ones(N, D)), 120.0,
+                       ensemble=bad)
 
 
 def test_plain_module_critics_still_work():

@@ -23,8 +23,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import os
-import shutil
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,6 +30,7 @@ from pathlib import Path
 from tsc_algos.data import OfflineDataset, explore
 from tsc_algos.maddpg.trainer import (
     CRITIC_ACTIONS,
+    CURVE_METRICS,
     PROJECTIONS,
     OfflineConfig,
     OfflineTrainer,
@@ -43,7 +42,7 @@ from tsc_env.bench import run_bench
 from tsc_env.plan import SignalPlan
 from tsc_env.scenarios import get_scenario
 from tsc_env.seeds import HELDOUT_SEEDS, VALIDATION_SEEDS
-from tsc_env.util import atomic_write_text
+from tsc_env.util import atomic_write_bytes, atomic_write_text
 from tsc_env.versions import run_environment
 
 
@@ -162,7 +161,7 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
     curve = trainer.train(progress=lambda it, logs: None)
     chosen = choose_checkpoint(curve, cfg.fitness)
     policy_path = out / "marl" / "chosen.pt"
-    _copy_atomic(Path(chosen["policy"]), policy_path)
+    atomic_write_bytes(policy_path, Path(chosen["policy"]).read_bytes())
     metric = _choice_metric(cfg.fitness)
     say(f"chosen checkpoint: iteration {chosen['iteration']} ({metric} "
         f"{chosen[metric]:.2f} on validation seeds {list(cfg.validation_seeds)})")
@@ -206,8 +205,8 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
 
 
 def _choice_metric(fitness: str) -> str:
-    return fitness if fitness in ("waiting_time_s", "delay_s", "travel_time_s") else (
-        "waiting_time_s")
+    """The curve's metric a checkpoint is chosen on: the fitness where the curve records it."""
+    return fitness if fitness in CURVE_METRICS else "waiting_time_s"
 
 
 def choose_checkpoint(curve: list[dict], fitness: str = "waiting_time_s") -> dict:
@@ -220,8 +219,3 @@ def choose_checkpoint(curve: list[dict], fitness: str = "waiting_time_s") -> dic
                          "rows; were the checkpoints evaluated?)")
     return min(rows, key=lambda r: (r[metric], r["iteration"]))
 
-
-def _copy_atomic(src: Path, dst: Path) -> None:
-    tmp = dst.with_suffix(dst.suffix + ".tmp")
-    shutil.copyfile(src, tmp)
-    os.replace(tmp, dst)

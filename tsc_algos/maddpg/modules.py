@@ -316,7 +316,7 @@ class CentralCritics(_ActionInput):
                  action_scale_s: float, hidden: Sequence[int] = (256, 256),
                  action_norm: Normalizer | None = None, ensemble: int = 1):
         super().__init__()
-        if int(ensemble) < 1:
+        if int(ensemble) != ensemble or ensemble < 1:
             raise ValueError(f"ensemble={ensemble}; expected an integer >= 1 (critics per agent)")
         self.obs_norm = obs_norm
         self.n_agents, self.ensemble = n_agents, int(ensemble)
