@@ -57,6 +57,26 @@ def test_single_critic_is_unchanged():
     torch.testing.assert_close(c(obs, act), torch.cat([net(x) for net in c.nets], -1))
 
 
+def test_batched_members_are_the_member_networks_and_each_agent_sees_its_own_joint_action():
+    c = critics()
+    td = batch()
+    obs, act = td["agents", "observation"], td["agents", "action"]
+    # members: one batched product per layer, the same values as each nn.Sequential on its own
+    x = c.features(obs, act)
+    by_net = torch.cat([net(x) for net in c.nets], -1).unflatten(-1, (N, K))
+    torch.testing.assert_close(c.members(obs, act), by_net)
+    # each_agent: agent i's members on joint action i only (here: agent i's greens shifted by i)
+    joint = torch.stack([act + float(i) for i in range(N)])              # [N, B, N, P]
+    want = torch.stack([c.agent(obs, joint[i], i) for i in range(N)], -1)
+    torch.testing.assert_close(c.each_agent(obs, joint), want)
+    # and not the same as every agent seeing the data action (the input matters)
+    assert not torch.allclose(c.each_agent(obs, joint), c(obs, act))
+    # leading dimensions: [2, B] batches give the [2, B, N] of each half
+    obs2, joint2 = torch.stack([obs, obs.flip(0)]), torch.stack([joint, joint.flip(1)], 1)
+    torch.testing.assert_close(c.each_agent(obs2, joint2)[1], c.each_agent(obs.flip(0),
+                                                                            joint.flip(1)))
+
+
 def loss_for(c: CentralCritics) -> OfflineMADDPGLoss:
     norm = Normalizer(torch.zeros(N, D), torch.ones(N, D))
     actors = BoundedActors([D] * N, [2, 2, 1], norm, BASE, 5.0, hidden=(8,))

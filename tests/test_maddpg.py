@@ -412,7 +412,8 @@ def test_a_finished_run_can_be_extended_but_not_changed(small_dataset, tmp_path)
     plan = sc.current_plan()
     cfg = OfflineConfig(iterations=2, eval_every=2, batch_size=8)
     OfflineTrainer(root, plan, cfg, tmp_path / "m").train()
-    longer = dataclasses.replace(cfg, iterations=4)
+    # extended, and on another number of threads (the pipeline trains on 2, the ablation on 1)
+    longer = dataclasses.replace(cfg, iterations=4, torch_threads=2)
     curve = OfflineTrainer(root, plan, longer, tmp_path / "m").train()
     assert [r["iteration"] for r in curve] == [2, 4]
     with pytest.raises(ValueError, match=r"lr_actor"):

@@ -47,6 +47,26 @@ def test_projection_is_the_euclidean_projection_onto_the_zero_sum_box():
                                        atol=1e-7)
 
 
+def test_projection_edge_cases_ties_padding_and_a_degenerate_box():
+    lo, hi = torch.tensor([-5.0, -5.0, -5.0]), torch.tensor([5.0, 5.0, 5.0])
+    # equal inputs (every breakpoint tied): the zero deviation
+    torch.testing.assert_close(project_zero_sum_box(torch.full((3,), 7.0), lo, hi),
+                               torch.zeros(3))
+    # a degenerate box (lo = hi = 0) admits only zero
+    z = torch.zeros(3)
+    torch.testing.assert_close(project_zero_sum_box(torch.tensor([3.0, -1.0, 9.0]), z, z), z)
+    # a padded coordinate (lo = hi = 0, u = 0) leaves the real ones' projection unchanged
+    u = torch.tensor([[6.0, -2.0, 1.0], [12.0, 0.5, -9.0]])
+    pad = torch.zeros(2, 1)
+    out = project_zero_sum_box(torch.cat([u, pad], -1), torch.cat([lo.expand(2, 3), pad], -1),
+                               torch.cat([hi.expand(2, 3), pad], -1))
+    torch.testing.assert_close(out[:, :3], project_zero_sum_box(u, lo, hi))
+    assert torch.all(out[:, 3] == 0)
+    # exact in float32 too: the sum is zero to rounding, the bounds hold
+    d = project_zero_sum_box(u, lo, hi)
+    assert float(d.sum(-1).abs().max()) < 1e-5 and torch.all(d.abs() <= 5.0)
+
+
 def test_a_feasible_deviation_is_its_own_projection_and_the_gradient_keeps_the_sum():
     lo, hi = torch.full((4,), -5.0), torch.full((4,), 5.0)
     d = torch.tensor([3.0, -1.0, -4.0, 2.0])

@@ -86,6 +86,10 @@ class PipelineConfig:
     critic_ensemble: int = 2
     """critics per agent, their minimum in targets and actor (tsc train-offline's default is 1;
     2 is the best measured on arterial5's validation seeds, docs/offline.md)"""
+    torch_threads: int = 2
+    """torch intra-op threads of stage 2's training (nothing else runs then; tsc
+    train-offline's default is 1, for runs side by side; 2 is 1.3x faster on 2 cores,
+    docs/benchmarks.md)"""
     explore_episodes: int = 100
     """episodes of the NES plan with per-cycle zero-sum noise added to the offline data (stage
     1b; simulator runs on top of budget; 0: the NES queries only)"""
@@ -155,7 +159,8 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
                                 mean_deviation_weight=mean_deviation_weight,
                                 delta_s=cfg.delta_s, bounded_projection=cfg.bounded_projection,
                                 critic_action=cfg.critic_action,
-                                critic_ensemble=cfg.critic_ensemble)
+                                critic_ensemble=cfg.critic_ensemble,
+                                torch_threads=cfg.torch_threads)
     trainer = OfflineTrainer(data_dir, nes_plan, offline_cfg, out / "marl",
                              evaluate_fn=process_evaluator(str(scenario), workers or 2))
     curve = trainer.train(progress=lambda it, logs: None)

@@ -268,16 +268,15 @@ class OfflineMADDPGLoss(LossModule):
         loss_value = self._mean(((q_members - y.unsqueeze(-1)) ** 2).mean(-1), m_critic)
 
         # actor: agent i's own action from its policy, the others' from the dataset; agent i's
-        # Q alone by its critic (CentralCritics.agent: one network, not all N, per agent)
+        # Q alone by its critic (CentralCritics.each_agent: agent i's members on its joint
+        # action, all agents in one batched pass)
         N = act.shape[-2]
-        q_dev = []
-        mine = self.actions(obs).unbind(-2)
+        greens = self.actions(obs)                                            # [B, N, P]
+        mine = greens.unbind(-2)
+        own = torch.eye(N, dtype=torch.bool).reshape(N, *([1] * (act.dim() - 2)), N, 1)
+        joint = torch.where(own, greens.unsqueeze(0), act.unsqueeze(0))      # [N, B, N, P]
         with self.value_network_params.detach().to_module(self.value_network):
-            for i in range(N):
-                a_i = act.clone()
-                a_i[..., i, :] = mine[i]
-                q_dev.append(self.value_network.agent(obs, a_i, i))
-        q_dev = torch.stack(q_dev, -1)
+            q_dev = self.value_network.each_agent(obs, joint)                 # [B, N]
         loss_actor = -self._mean(q_dev, m_actor)
         out = {"pred_value": q.detach().mean(), "target_value": y.mean()}
         if self.bc_weight:  # TD3+BC: Q normalized by its batch mean magnitude (no gradient)

@@ -115,34 +115,42 @@ class Actors(nn.Module):
         raise NotImplementedError
 
 
-def project_zero_sum_box(u: torch.Tensor, low: torch.Tensor, high: torch.Tensor,
-                         iterations: int = 60) -> torch.Tensor:
+def project_zero_sum_box(u: torch.Tensor, low: torch.Tensor, high: torch.Tensor
+                         ) -> torch.Tensor:
     """The Euclidean projection of ``u`` [..., n] onto ``{d : sum d = 0, low <= d <= high}``.
 
     The projection is ``clip(u - tau, low, high)`` with the scalar ``tau`` that makes the sum
-    zero (a monotone piecewise-linear equation, solved by bisection without gradient). The
-    gradient is the projection's own: with the clipped coordinates fixed at their bounds, ``tau``
-    is recomputed from the free ones, so ``d`` moves in the zero-sum directions of the free
-    coordinates only. Needs ``low <= 0 <= high`` (``d = 0`` is feasible).
+    zero. ``s(tau) = sum clip(u - tau, low, high)`` is non-increasing and linear between its
+    ``2 n`` breakpoints ``u - high`` and ``u - low``, so ``tau`` is found in closed form: ``s``
+    at every breakpoint, the largest breakpoint where ``s >= 0`` and the smallest where
+    ``s <= 0`` (adjacent ones), and the linear interpolation between them (no iteration, one
+    batched computation). The gradient is the projection's own: with the clipped coordinates
+    fixed at their bounds, ``tau`` is recomputed from the free ones, so ``d`` moves in the
+    zero-sum directions of the free coordinates only. Needs ``low <= 0 <= high`` (``d = 0`` is
+    feasible).
     """
     with torch.no_grad():
-        lo_t = (u - high).amin(-1, keepdim=True)  # tau here: every coordinate at its low bound
-        hi_t = (u - low).amax(-1, keepdim=True)
-        for _ in range(iterations):
-            mid = 0.5 * (lo_t + hi_t)
-            s = torch.minimum(torch.maximum(u - mid, low), high).sum(-1, keepdim=True)
-            lo_t = torch.where(s > 0, mid, lo_t)
-            hi_t = torch.where(s > 0, hi_t, mid)
-        tau0 = 0.5 * (lo_t + hi_t)
-        at_high = (u - tau0) >= high
-        at_low = (u - tau0) <= low
+        low_b, high_b = torch.broadcast_tensors(u, low, high)[1:]
+        t = torch.cat([u - high_b, u - low_b], dim=-1)                    # [..., 2n]
+        s = torch.minimum(torch.maximum(u.unsqueeze(-2) - t.unsqueeze(-1), low_b.unsqueeze(-2)),
+                          high_b.unsqueeze(-2)).sum(-1)                   # s(t) [..., 2n]
+        inf = torch.full_like(t, math.inf)
+        t_a = torch.where(s >= 0, t, -inf).amax(-1, keepdim=True)  # s(min t) = sum high >= 0
+        t_b = torch.where(s <= 0, t, inf).amin(-1, keepdim=True)   # s(max t) = sum low <= 0
+        s_a = torch.where(t == t_a, s, -inf).amax(-1, keepdim=True)
+        s_b = torch.where(t == t_b, s, inf).amin(-1, keepdim=True)
+        gap = s_a - s_b
+        step = torch.where(gap > 0, s_a / gap.clamp_min(1e-12), torch.zeros_like(gap))
+        tau0 = torch.where(s_a > 0, t_a + step * (t_b - t_a), t_a)
+        at_high = (u - tau0) >= high_b
+        at_low = (u - tau0) <= low_b
         free = ~(at_high | at_low)
     k = free.sum(-1, keepdim=True)
-    fixed = torch.where(at_high, high, torch.zeros_like(u)) + torch.where(at_low, low,
-                                                                          torch.zeros_like(u))
+    fixed = torch.where(at_high, high_b, torch.zeros_like(u)) + torch.where(at_low, low_b,
+                                                                            torch.zeros_like(u))
     tau = ((u * free).sum(-1, keepdim=True) + fixed.sum(-1, keepdim=True)) / k.clamp_min(1)
     d = torch.where(free, u - tau, fixed)
-    return torch.minimum(torch.maximum(d, low), high)
+    return torch.minimum(torch.maximum(d, low_b), high_b)
 
 
 class BoundedActors(Actors):
@@ -326,15 +334,37 @@ class CentralCritics(_ActionInput):
         self.nets = nn.ModuleList(mlp(d, 1, hidden) for _ in range(n_agents * self.ensemble))
 
     def features(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """The critics' input [..., N (D + P)]; ``action`` may carry leading dimensions that
+        ``obs`` lacks (:meth:`each_agent`'s one joint action per agent)."""
         o = self.obs_norm(obs).flatten(-2)
         a = self.action_norm(action).flatten(-2)
-        return torch.cat([o, a], dim=-1)
+        return torch.cat([o.expand(*a.shape[:-1], o.shape[-1]), a], dim=-1)
+
+    def _run(self, x: torch.Tensor, first: int, count: int) -> torch.Tensor:
+        """Networks ``nets[first : first + count]`` on ``x`` ([B, d], the same input for all,
+        or [count, B, d], one each) in one batched product per layer: [count, B].
+
+        The weights are stacked from the per-network ``nn.Linear`` s at each call (so the state
+        dict, the initialization and functional parameters swapped in by the loss are the
+        per-network ones), which replaces ``count`` small products per layer by one.
+        """
+        nets = self.nets[first:first + count]
+        layers = [[m for m in net if isinstance(m, nn.Linear)] for net in nets]
+        h = x
+        for depth in range(len(layers[0])):
+            w = torch.stack([ls[depth].weight for ls in layers])      # [count, out, in]
+            b = torch.stack([ls[depth].bias for ls in layers])        # [count, out]
+            h = torch.matmul(h, w.transpose(-1, -2)) + b.unsqueeze(-2)
+            if depth < len(layers[0]) - 1:
+                h = torch.relu(h)
+        return h.squeeze(-1)
 
     def members(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """Every member's Q [..., N, K]."""
         x = self.features(obs, action)
-        q = torch.cat([net(x) for net in self.nets], dim=-1)
-        return q.unflatten(-1, (self.n_agents, self.ensemble))
+        lead = x.shape[:-1]
+        q = self._run(x.reshape(-1, x.shape[-1]), 0, len(self.nets))   # [N K, B]
+        return q.transpose(0, 1).reshape(*lead, self.n_agents, self.ensemble)
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """Q [..., N]: the minimum over each agent's members (K = 1: its critic)."""
@@ -344,7 +374,23 @@ class CentralCritics(_ActionInput):
         """Agent ``j``'s Q [...] (the minimum over its members) without running the others."""
         x = self.features(obs, action)
         K = self.ensemble
-        return torch.cat([net(x) for net in self.nets[j * K:(j + 1) * K]], dim=-1).amin(-1)
+        q = self._run(x.reshape(-1, x.shape[-1]), j * K, K)              # [K, B]
+        return q.amin(0).reshape(x.shape[:-1])
+
+    def each_agent(self, obs: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
+        """Agent i's Q of its own joint action ``actions[i]`` for every i at once: [..., N].
+
+        ``obs`` [..., N, D], ``actions`` [N, ..., N, P] (the actor's objective gives agent i a
+        joint action with its own greens from its policy, the others' from the data); agent
+        i's members see only ``actions[i]`` (one batched product per layer for all N K).
+        """
+        N, K = self.n_agents, self.ensemble
+        x = self.features(obs, actions)                                   # [N, ..., d]
+        lead = x.shape[1:-1]
+        x = x.reshape(N, 1, -1, x.shape[-1]).expand(N, K, -1, x.shape[-1])
+        q = self._run(x.reshape(N * K, -1, x.shape[-1]), 0, N * K)       # [N K, B]
+        q = q.reshape(N, K, -1).amin(1)                                   # [N, B]
+        return q.transpose(0, 1).reshape(*lead, N)
 
 
 class TruncatedValueNet(_ActionInput):

@@ -420,12 +420,14 @@ class OfflineTrainer:
         if plan_keys:  # the plan step learns at its own rate (tanh units, not weights)
             groups.append({"params": [actor_params[k] for k in plan_keys],
                            "lr": cfg.lr_plan_step})
-        self.opt_actor = torch.optim.Adam(groups, lr=cfg.lr_actor)
+        # foreach: one fused pass over all tensors (the per-tensor loop costs ~10 ms an update)
+        self.opt_actor = torch.optim.Adam(groups, lr=cfg.lr_actor, foreach=True)
         self.opt_critic = torch.optim.Adam(self.loss.value_network_params.values(True, True),
-                                           lr=cfg.lr_critic)
+                                           lr=cfg.lr_critic, foreach=True)
         if self.tv_net is not None:
             self.tv_loss = TruncatedValueLoss(self.tv_net, self.reward_scale)
-            self.opt_tv = torch.optim.Adam(self.tv_net.parameters(), lr=cfg.lr_critic)
+            self.opt_tv = torch.optim.Adam(self.tv_net.parameters(), lr=cfg.lr_critic,
+                                           foreach=True)
 
     @staticmethod
     def _action_norm(config: OfflineConfig, actions: torch.Tensor, base: torch.Tensor,
@@ -457,9 +459,10 @@ class OfflineTrainer:
         except Exception as err:  # truncated or not a torch file
             raise ValueError(f"{self._ckpt()} cannot be read ({type(err).__name__}: {err}); "
                              "delete it to train from the start") from None
-        # a run may be extended (more iterations, another evaluation interval); everything
-        # else must be the configuration it was trained with
-        free = ("iterations", "eval_every")
+        # a run may be extended (more iterations, another evaluation interval) or resumed on
+        # another number of threads; everything else must be the configuration it was trained
+        # with
+        free = ("iterations", "eval_every", "torch_threads")
         # fields a checkpoint predates: what it was trained with (the legacy value where the
         # default changed and it mattered, i.e. with tv, else the default)
         legacy = dict(LEGACY_CONFIG_ALWAYS)
