@@ -5,7 +5,9 @@
 
 Writes ``benchmarks/results/train_speed.json`` atomically. Each configuration runs with
 ``--threads`` torch intra-op threads (default: 1 and 2; the trainer's default is 1, see
-``OfflineConfig.torch_threads``).
+``OfflineConfig.torch_threads``; ``tsc pipeline`` trains on 2). The configurations: tsc
+train-offline's full method and two reductions, and the pipeline's stage 2 (exact projection,
+deviation critic input, two critics per agent, delta 10 s).
 """
 
 from __future__ import annotations
@@ -18,7 +20,12 @@ import time
 from common import stamp, write_json
 
 from tsc_algos.maddpg import OfflineConfig, OfflineTrainer
+from tsc_algos.pipeline import PipelineConfig
 from tsc_env.plan import SignalPlan
+
+# tsc pipeline's stage-2 settings: the configuration the demo trains
+PIPELINE = {k: getattr(PipelineConfig(), k)
+            for k in ("delta_s", "bounded_projection", "critic_action", "critic_ensemble")}
 
 
 def main() -> int:
@@ -32,15 +39,18 @@ def main() -> int:
     args = p.parse_args()
     plan = SignalPlan.load(args.base_plan)
     rows = {}
-    configs = [(f"full (bounded,ba,src,tv), {t} thread(s)", ("bounded", "ba", "src", "tv"), t)
-               for t in args.threads]
+    configs = [(f"full (bounded,ba,src,tv), {t} thread(s)", ("bounded", "ba", "src", "tv"), t,
+                {}) for t in args.threads]
     configs += [(f"bounded,ba,src, {args.threads[0]} thread(s)", ("bounded", "ba", "src"),
-                 args.threads[0]), (f"plain, {args.threads[0]} thread(s)", (), args.threads[0])]
-    for name, comps, threads in configs:
+                 args.threads[0], {}),
+                (f"plain, {args.threads[0]} thread(s)", (), args.threads[0], {})]
+    configs += [(f"pipeline (bounded,ba,src, exact, 2 critics), {t} thread(s)",
+                 ("bounded", "ba", "src"), t, PIPELINE) for t in args.threads]
+    for name, comps, threads, extra in configs:
         with tempfile.TemporaryDirectory() as tmp:
             cfg = OfflineConfig(components=comps, iterations=args.iterations + 10,
                                 eval_every=10**9, batch_size=args.batch_size,
-                                torch_threads=threads)
+                                torch_threads=threads, **extra)
             trainer = OfflineTrainer(args.dataset, plan, cfg, tmp)
             for _ in range(10):  # warm-up
                 trainer.step()

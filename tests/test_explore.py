@@ -34,3 +34,30 @@ def test_exploration_varies_the_greens_every_cycle_on_the_plans_cycle(arterial5,
     with pytest.raises(ValueError, match="noise_s"):
         explore(str(tmp_path / "y"), sc, plan, episodes=1, noise_s=-1.0)
 
+
+
+def test_a_shift_per_episode_gives_each_episode_its_own_plan(arterial5, tmp_path):
+    sc = dataclasses.replace(arterial5, end_s=arterial5.begin_s + 600, warmup_s=30)
+    plan = sc.current_plan()
+    ds = explore(str(tmp_path / "x"), sc, plan, episodes=2, noise_s=0.0, shift_s=4.0, workers=1)
+    shifts = []
+    for cid in ds.chunk_ids():
+        tr, _, info = ds.load_chunk(cid)
+        assert info["shift_s"] == 4.0 and info["noise_s"] == 0.0
+        act, base = tr["agents", "action"].numpy(), tr["agents", "base_action"].numpy()
+        # no per-cycle noise: every cycle of the episode runs the same shifted greens, on the
+        # plan's cycle, and they are not the plan's
+        np.testing.assert_array_equal(act, np.broadcast_to(act[:1], act.shape))
+        np.testing.assert_allclose(act.sum(-1), base.sum(-1), atol=1e-6)
+        assert np.abs(act[0] - base[0]).max() >= 1.0
+        shifts.append(act[0] - base[0])
+    assert np.abs(shifts[0] - shifts[1]).max() >= 1.0  # each episode its own plan
+    # the same seeds draw the same shifts
+    again = explore(str(tmp_path / "y"), sc, plan, episodes=2, noise_s=0.0, shift_s=4.0,
+                    workers=1)
+    for cid in ds.chunk_ids():
+        np.testing.assert_array_equal(again.load_chunk(cid)[0]["agents", "action"].numpy(),
+                                      ds.load_chunk(cid)[0]["agents", "action"].numpy())
+    for bad in (-1.0, float("nan")):
+        with pytest.raises(ValueError, match="shift_s"):
+            explore(str(tmp_path / "z"), sc, plan, episodes=1, shift_s=bad)

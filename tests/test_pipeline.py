@@ -141,3 +141,16 @@ def test_validation_seeds_must_not_overlap_the_reported_seeds():
     with pytest.raises(ValueError, match="validation_seeds is empty"):
         PipelineConfig(validation_seeds=())
     assert PipelineConfig().validation_seeds == VALIDATION_SEEDS
+
+
+@pytest.mark.parametrize("field_,bad", [("explore_shift_s", -1.0),
+                                        ("explore_noise_s", float("nan")),
+                                        ("explore_episodes", -3), ("explore_episodes", 2.5)])
+def test_bad_exploration_settings_are_refused_before_any_stage_runs(field_, bad, tmp_path):
+    from tsc_algos.pipeline import PipelineConfig, run_pipeline
+
+    with pytest.raises(ValueError, match=rf"{field_}={bad!r}"):
+        PipelineConfig(**{field_: bad})
+    with pytest.raises(ValueError, match=field_):  # nothing written: NES never started
+        run_pipeline("arterial5", tmp_path / "p", **{field_: bad})
+    assert not (tmp_path / "p").exists()

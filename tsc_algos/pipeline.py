@@ -88,7 +88,7 @@ class PipelineConfig:
     2 is the best measured on arterial5's validation seeds, docs/offline.md)"""
     torch_threads: int = 2
     """torch intra-op threads of stage 2's training (nothing else runs then; tsc
-    train-offline's default is 1, for runs side by side; 2 is 1.3x faster on 2 cores,
+    train-offline's default is 1, for runs side by side; 2 is 1.8x faster on 2 cores,
     docs/benchmarks.md)"""
     explore_episodes: int = 100
     """episodes of the NES plan with per-cycle zero-sum noise added to the offline data (stage
@@ -96,6 +96,9 @@ class PipelineConfig:
     explore_noise_s: float = 8.0
     """standard deviation of the exploration noise per green and cycle, seconds (8 s: wide
     enough for the plan steps the offline stage takes at delta 10 s, docs/offline.md)"""
+    explore_shift_s: float = 0.0
+    """standard deviation of a zero-sum shift per green drawn once per exploration episode
+    (each episode its own plan around the NES plan), seconds; 0: none (docs/offline.md)"""
     seed: int = NESConfig.seed
     """seed of both stages"""
     eval_seeds: tuple[int, ...] = HELDOUT_SEEDS
@@ -113,6 +116,13 @@ class PipelineConfig:
         self.eval_seeds = tuple(self.eval_seeds)
         self.validation_seeds = tuple(self.validation_seeds)
         self.baselines = tuple(self.baselines)
+        for name in ("explore_noise_s", "explore_shift_s"):  # refused now, not after NES
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"{name}={v!r}; expected seconds >= 0 (0: none)")
+        if int(self.explore_episodes) != self.explore_episodes or self.explore_episodes < 0:
+            raise ValueError(f"explore_episodes={self.explore_episodes!r}; expected an integer "
+                             ">= 0 (0: the NES queries only)")
         if not self.validation_seeds:
             raise ValueError("validation_seeds is empty: the checkpoints need seeds to be "
                              "chosen on")
@@ -145,9 +155,11 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
     data_dir = out / "nes" / "dataset"
     if cfg.explore_episodes:
         say(f"stage 1b: {cfg.explore_episodes} exploration episodes around the NES plan "
-            f"(zero-sum noise {cfg.explore_noise_s} s)")
+            f"(zero-sum noise {cfg.explore_noise_s} s"
+            + (f", plan shift {cfg.explore_shift_s} s per episode)" if cfg.explore_shift_s
+               else ")"))
         extra = explore(str(out / "explore"), sc, nes_plan, cfg.explore_episodes,
-                        cfg.explore_noise_s, workers=workers)
+                        cfg.explore_noise_s, workers=workers, shift_s=cfg.explore_shift_s)
         data_dir = out / "data"
         OfflineDataset.merge(data_dir, [OfflineDataset.open(out / "nes" / "dataset"), extra])
 
@@ -184,7 +196,9 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
              f"critic on {cfg.critic_action}, {cfg.critic_ensemble} critic(s) per agent), "
              f"{iterations} iterations, dataset = the NES queries"
              + (f" and {cfg.explore_episodes} exploration episodes (noise "
-                f"{cfg.explore_noise_s} s)." if cfg.explore_episodes else " only."),
+                f"{cfg.explore_noise_s} s" + (f", plan shift {cfg.explore_shift_s} s"
+                                              if cfg.explore_shift_s else "") + ")."
+                if cfg.explore_episodes else " only."),
              f"Held-out SUMO seeds {list(eval_seeds)}; mean ± std over seeds.", "",
              "| controller | waiting time (s) | delay (s) | travel time (s) |", "|---|---|---|---|"]
     for row in bench["rows"]:

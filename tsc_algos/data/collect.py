@@ -38,12 +38,18 @@ from tsc_env.scenarios import Scenario, get_scenario
 
 @dataclass(frozen=True)
 class PlanSource:
-    """A fixed-time plan (JSON) with optional Gaussian exploration noise (seconds)."""
+    """A fixed-time plan (JSON) with optional Gaussian exploration noise (seconds).
+
+    ``noise_s``: per green and cycle; ``shift_s``: per green and *episode*, drawn once at the
+    episode's start (with ``zero_sum`` its mean per intersection removed), so each episode runs
+    its own shifted plan, long enough for the queues to settle in that plan's regime.
+    """
 
     plan_json: str
     noise_s: float = 0.0
     name: str = "plan"
     zero_sum: bool = False
+    shift_s: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -55,31 +61,41 @@ class PolicySource:
 
 
 class _NoisyPlanPolicy:
-    """A plan's greens plus ``N(0, noise_s)`` seconds per green and cycle (seeded per episode);
-    the env then clips and projects them like any action. With ``zero_sum`` the noisy greens
+    """A plan's greens plus ``N(0, shift_s)`` seconds per green drawn once per episode and
+    ``N(0, noise_s)`` per green and cycle (both seeded per episode: the shift first, so
+    ``shift_s = 0`` draws exactly the noise it drew before the shift existed); the env then
+    clips and projects them like any action. With ``zero_sum`` the noisy greens
     are handed over clipped and projected onto each intersection's own cycle in the plan, in
     whole seconds keeping the sum: what a shared-cycle env does with them anyway, and what keeps
     every cycle (and so every offset) in the own-cycle mode, which only rounds each green."""
 
     def __init__(self, plan: SignalPlan, noise_s: float, seed: int, episode: int,
-                 zero_sum: bool = False):
+                 zero_sum: bool = False, shift_s: float = 0.0):
         self.plan = plan
         self.fixed = FixedTimePolicy(plan)
         self.noise_s, self.rng_seed, self.zero_sum = noise_s, [seed, episode, 7], zero_sum
+        self.shift_s = shift_s
         self.reset()
 
     def reset(self) -> None:
         self.rng = np.random.default_rng(self.rng_seed)
+        self.shift = {}
+        if self.shift_s > 0:  # this episode's plan: the same shift every cycle
+            for a in self.plan.tls_ids:
+                e = self.rng.normal(0, self.shift_s, self.plan[a].n_greens)
+                self.shift[a] = e - e.mean() if self.zero_sum else e
 
     def __call__(self, observations):
         acts = self.fixed(observations)
+        if self.shift:
+            acts = {a: g + self.shift[a] for a, g in acts.items()}
         if self.noise_s > 0:
             noise = {a: self.rng.normal(0, self.noise_s, g.shape) for a, g in acts.items()}
             if self.zero_sum:
                 noise = {a: e - e.mean() for a, e in noise.items()}
             acts = {a: g + noise[a] for a, g in acts.items()}
-            if self.zero_sum:
-                acts = {a: self._on_cycle(a, g) for a, g in acts.items()}
+        if self.zero_sum and (self.noise_s > 0 or self.shift):
+            acts = {a: self._on_cycle(a, g) for a, g in acts.items()}
         return acts
 
     def _on_cycle(self, agent: str, greens: np.ndarray) -> np.ndarray:
@@ -93,9 +109,10 @@ def _source_env(sc: Scenario, source, seed: int, episode: int, env_kwargs: dict)
     if isinstance(source, PlanSource):
         env = CycleSignalEnv(sc, plan=SignalPlan.from_json(source.plan_json), record_trace=True,
                              **env_kwargs)
-        policy = _NoisyPlanPolicy(env.base_plan, source.noise_s, seed, episode, source.zero_sum)
+        policy = _NoisyPlanPolicy(env.base_plan, source.noise_s, seed, episode, source.zero_sum,
+                                  source.shift_s)
         return env, policy, {"source": source.name, "noise_s": source.noise_s,
-                             "zero_sum": source.zero_sum}
+                             "zero_sum": source.zero_sum, "shift_s": source.shift_s}
     env, policy = controller_env(sc, source.controller, record_trace=True, **env_kwargs)
     return env, policy, {"source": source.name or source.controller}
 
@@ -176,7 +193,7 @@ def _record_missing(root: str, chunk_id: str, scenario: Scenario, source, seed: 
 
 def explore(root: str, scenario: str | Scenario, plan: SignalPlan, episodes: int,
             noise_s: float = 2.0, workers: int | None = None,
-            env_kwargs: dict | None = None) -> OfflineDataset:
+            env_kwargs: dict | None = None, shift_s: float = 0.0) -> OfflineDataset:
     """``episodes`` episodes of ``plan`` with per-cycle zero-sum noise of ``noise_s`` seconds per
     green, recorded into ``root``: action diversity *within* episodes for the offline stage.
 
@@ -185,11 +202,18 @@ def explore(root: str, scenario: str | Scenario, plan: SignalPlan, episodes: int
     intersection's noise removed, so the plan's cycle is kept). Episode ``k`` runs on SUMO seed
     :data:`tsc_env.seeds.EXPLORATION_SEED_BASE` ``+ k`` (apart from the held-out, validation and
     NES seeds); rerunning records only the missing episodes.
+
+    ``shift_s`` > 0 also shifts each episode's plan by a zero-sum ``N(0, shift_s)`` per green,
+    drawn once per episode: per-cycle noise alone keeps every episode in the plan's own traffic
+    regime (its queues), while a lasting change of the greens, which is what the learned
+    actors take, moves the queues to another one; shifted episodes record those regimes.
     """
     from tsc_env.seeds import EXPLORATION_SEED_BASE
 
-    if episodes < 0 or noise_s < 0:
-        raise ValueError(f"episodes={episodes}, noise_s={noise_s}; expected both >= 0")
-    src = PlanSource(plan.to_json(), float(noise_s), "explore", zero_sum=True)
+    for name, v in (("episodes", episodes), ("noise_s", noise_s), ("shift_s", shift_s)):
+        if not (np.isfinite(v) and v >= 0):
+            raise ValueError(f"{name}={v!r}; expected a number >= 0 (episodes, seconds)")
+    src = PlanSource(plan.to_json(), float(noise_s), "explore", zero_sum=True,
+                     shift_s=float(shift_s))
     return collect(root, scenario, [src], [EXPLORATION_SEED_BASE + k for k in range(episodes)],
                    workers=workers, env_kwargs=env_kwargs)
