@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 from tsc_algos.data.dataset import OfflineDataset
-from tsc_algos.maddpg import load_policy
+from tsc_algos.maddpg import load_policy, mean_plan
 
 
 def main() -> int:
@@ -31,20 +31,17 @@ def main() -> int:
     args = p.parse_args()
     policy = load_policy(args.policy)
     transitions, _ = OfflineDataset.open(args.dataset).load()
+    obs = transitions["agents", "observation"]
+    plan = mean_plan(policy, obs)
     with torch.no_grad():
-        greens = policy.actors(transitions["agents", "observation"])    # [T, N, P] seconds
-    base = policy.base_plan
-    mean_plan = {}
+        greens = policy.actors(obs).double()                            # [T, N, P] seconds
     for j, agent in enumerate(policy.agents):
-        prog = base[agent]
-        g = greens[:, j, :prog.n_greens]
-        mean = g.mean(0).double().numpy()
-        mean_plan[agent] = prog.project(np.clip(mean, prog.min_green_s, prog.max_green_s),
-                                        prog.cycle_s)
-        print(f"{agent}: base {list(prog.greens_s)} -> mean {np.round(mean, 2).tolist()} "
-              f"(std over states {np.round(g.std(0).double().numpy(), 2).tolist()}) -> "
-              f"{[int(x) for x in mean_plan[agent]]}")
-    base.with_greens(mean_plan).save(args.out)
+        n = plan[agent].n_greens
+        g = greens[:, j, :n]
+        print(f"{agent}: base {list(policy.base_plan[agent].greens_s)} -> mean "
+              f"{np.round(g.mean(0).numpy(), 2).tolist()} (std over states "
+              f"{np.round(g.std(0).numpy(), 2).tolist()}) -> {list(plan[agent].greens_s)}")
+    plan.save(args.out)
     print(f"wrote {args.out}")
     return 0
 

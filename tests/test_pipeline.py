@@ -12,7 +12,8 @@ import pytest
 from conftest import assert_run_environment
 
 from tsc_algos.cli import main
-from tsc_algos.maddpg import load_policy
+from tsc_algos.data import OfflineDataset
+from tsc_algos.maddpg import load_policy, mean_plan
 from tsc_env import CycleSignalEnv, SignalPlan
 from tsc_env.scenarios import get_scenario
 
@@ -85,6 +86,12 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
     assert policy.actors.projection == "exact" and policy.actors.delta_s == 10.0
     assert ("delta 10 s (exact projection, critic on deviation, 2 critic(s) per agent)"
             in report)
+    # the fixed plan the chosen controller amounts to, over the training data's states
+    transitions, _ = OfflineDataset.open(out / "data").load()
+    fixed = SignalPlan.load(out / "marl" / "mean_plan.json")
+    assert fixed == mean_plan(policy, transitions["agents", "observation"])
+    assert "| offline MADDPG's mean plan (fixed time) |" in report
+    assert f"{scenario}|plan:{out / 'marl' / 'mean_plan.json'}|{EVAL_SEEDS[0]}" in episodes
     rows = {"NES plan": [], "offline MADDPG": [], "current": []}
     moved = False
     nes_c = f"plan:{out / 'nes' / 'plan.json'}"

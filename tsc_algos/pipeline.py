@@ -13,7 +13,10 @@
    variant measured on arterial5's validation seeds (docs/offline.md, "Wide exploration and a
    wider bound" and "A critic ensemble"): exact zero-sum projection, the critic on deviation /
    delta, two critics per agent (their minimum), delta 10 s;
-3. ``bench/``: current plan, NES plan, the chosen controller, and baselines on held-out seeds;
+   ``marl/mean_plan.json`` is the fixed-time plan that controller amounts to (its mean greens
+   over the training data's states, :func:`tsc_algos.maddpg.mean_plan`);
+3. ``bench/``: current plan, NES plan, the chosen controller, its mean plan, and baselines on
+   held-out seeds;
 4. ``report.md``: the table and the figures, and what it ran with (``summary.json`` holds the
    same ``versions`` and ``machine``, :mod:`tsc_env.versions`).
 """
@@ -28,6 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from tsc_algos.data import OfflineDataset, explore
+from tsc_algos.maddpg.policy import load_policy, mean_plan
 from tsc_algos.maddpg.trainer import (
     CRITIC_ACTIONS,
     CURVE_METRICS,
@@ -182,13 +186,18 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
     metric = _choice_metric(cfg.fitness)
     say(f"chosen checkpoint: iteration {chosen['iteration']} ({metric} "
         f"{chosen[metric]:.2f} on validation seeds {list(cfg.validation_seeds)})")
+    # the fixed plan the chosen controller amounts to, over the training data's states
+    transitions, _ = OfflineDataset.open(data_dir).load()
+    fixed_path = out / "marl" / "mean_plan.json"
+    mean_plan(load_policy(policy_path), transitions["agents", "observation"]).save(fixed_path)
 
     say("stage 3: evaluation on held-out seeds")
     controllers = ["current", f"plan:{out / 'nes' / 'plan.json'}",
-                   f"policy:{policy_path}", *baselines]
+                   f"policy:{policy_path}", f"plan:{fixed_path}", *baselines]
     bench = run_bench([str(scenario)], controllers, list(eval_seeds), out / "bench",
                       workers=workers)
-    names = {controllers[1]: "NES plan", controllers[2]: "offline MADDPG"}
+    names = {controllers[1]: "NES plan", controllers[2]: "offline MADDPG",
+             controllers[3]: "offline MADDPG's mean plan (fixed time)"}
     lines = [f"# Pipeline report: {sc.name}", "",
              f"{'NES' if cfg.method == 'nes' else 'CMA-ES'}: {nes['queries']} queries "
              f"(budget {budget}, fitness {cfg.fitness}, seed {seed}); offline MADDPG: components "
@@ -212,13 +221,16 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
     lines += [f"- iteration {r['iteration']}: {r.get(metric, float('nan')):.2f} s"
               + (" (chosen)" if r["iteration"] == chosen["iteration"] else "")
               for r in curve]
-    lines += ["", "Figures: `nes/figures/*.png`, `bench/waiting_time.png`."]
+    lines += ["", "Offline MADDPG's mean plan: the chosen controller's mean greens over the "
+              "training data's states as a fixed-time plan (`marl/mean_plan.json`; "
+              "docs/offline.md).", "", "Figures: `nes/figures/*.png`, `bench/waiting_time.png`."]
     env = run_environment()
     vers, mach = env["versions"], env["machine"]
     lines += ["", f"Ran with: {', '.join(f'{k} {v}' for k, v in vers.items() if v is not None)}; "
               f"machine: {mach['platform']}, {mach['cpu_count']} CPUs."]
     atomic_write_text(out / "report.md", "\n".join(lines) + "\n")
-    summary = {"nes": nes, "curve": curve, "chosen_checkpoint": chosen, "bench": bench, **env}
+    summary = {"nes": nes, "curve": curve, "chosen_checkpoint": chosen,
+               "mean_plan": str(fixed_path), "bench": bench, **env}
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1, default=str))
     return summary
 

@@ -173,6 +173,34 @@ def load_policy(path: str | os.PathLike, fallback: bool = True) -> DeployedPolic
     return DeployedPolicy(actors, plan, list(spec.agents), D, fallback=fallback)
 
 
+def mean_plan(policy: DeployedPolicy, observations: torch.Tensor) -> SignalPlan:
+    """The fixed plan a controller amounts to: its actors' mean greens over ``observations``
+    ([T, N, D], padded like a dataset's ``("agents", "observation")``: give it the training
+    data's recorded states, never evaluation seeds'), clipped to each program's green bounds and
+    projected onto its cycle in whole seconds (largest remainder); offsets and every other
+    field are the base plan's.
+
+    On arterial5 this plan keeps the learned controller's whole gain over the NES plan
+    (docs/offline.md, "the controller's own fixed plan"): what an engineer who deploys fixed
+    time takes from the offline stage.
+    """
+    obs = torch.as_tensor(observations, dtype=torch.float32)
+    n_agents = len(policy.agents)
+    if obs.dim() != 3 or obs.shape[1] != n_agents or obs.shape[2] != policy.max_obs \
+            or obs.shape[0] == 0:
+        raise ValueError(f"observations of shape {tuple(obs.shape)}; expected [T > 0, "
+                         f"{n_agents}, {policy.max_obs}] (states, agents, padded features)")
+    with torch.no_grad():
+        greens = policy.actors(obs).double().mean(0).numpy()               # [N, P] seconds
+    plan = policy.base_plan
+    out = {}
+    for j, agent in enumerate(policy.agents):
+        prog = plan[agent]
+        g = np.clip(greens[j, :prog.n_greens], prog.min_green_s, prog.max_green_s)
+        out[agent] = prog.project(g, prog.cycle_s)
+    return plan.with_greens(out)
+
+
 def _policy_controller(kind: str, path: str | None, fallback: bool) -> Controller:
     if not path:
         raise ValueError(f"controller {kind!r} needs a policy file: {kind}:PATH")
