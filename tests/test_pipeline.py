@@ -57,7 +57,10 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
     assert len(list((out / "nes" / "dataset" / "chunks").iterdir())) == 20
     # the offline stage trained on the NES queries and the two exploration episodes
     assert len(list((out / "data" / "chunks").iterdir())) == 20 + 2
-    assert "2 exploration episodes" in report
+    assert "2 exploration episodes (noise 8.0 s, plan shift 8.0 s)" in report
+    infos = [OfflineDataset.open(out / "explore").chunk_info(c)
+             for c in OfflineDataset.open(out / "explore").chunk_ids()]
+    assert [i["shift_s"] for i in infos] == [8.0, 8.0]
     curve = json.loads((out / "marl" / "curve.json").read_text())
     assert [r["iteration"] for r in curve] == [2, 4]
     assert all(r["waiting_time_s"] > 0 for r in curve)  # evaluated in separate processes
@@ -82,9 +85,9 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
     nes_plan = SignalPlan.load(out / "nes" / "plan.json")
     policy = load_policy(out / "marl" / "chosen.pt")
     assert policy.base_plan == nes_plan  # offline MADDPG is bounded around the NES plan
-    # with the pipeline's defaults: the exact projection, delta 10 s
-    assert policy.actors.projection == "exact" and policy.actors.delta_s == 10.0
-    assert ("delta 10 s (exact projection, critic on deviation, 2 critic(s) per agent)"
+    # with the pipeline's defaults: the exact projection, delta 15 s
+    assert policy.actors.projection == "exact" and policy.actors.delta_s == 15.0
+    assert ("delta 15 s (exact projection, critic on deviation, 2 critic(s) per agent)"
             in report)
     # the fixed plan the chosen controller amounts to, over the training data's states
     transitions, _ = OfflineDataset.open(out / "data").load()

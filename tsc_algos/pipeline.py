@@ -4,7 +4,8 @@
 
 1. ``nes/``: NES on the current plan (``--budget`` queries), the dataset of all queries;
    with ``--explore-episodes K`` (default 100; 0: none) also ``explore/`` (K episodes of the
-   NES plan with per-cycle zero-sum noise, std ``--explore-noise-s``, default 8 s) and
+   NES plan with per-cycle zero-sum noise, std ``--explore-noise-s``, default 8 s, each
+   episode's plan shifted by a zero-sum ``--explore-shift-s``, default 8 s) and
    ``data/`` (both datasets merged);
 2. ``marl/``: offline MADDPG with the chosen components, from that data only, around the NES
    plan. Every checkpoint is evaluated on the *validation* seeds (in separate worker processes)
@@ -12,7 +13,7 @@
    controller chosen without them (``--validation-seeds``). The defaults are the best
    variant measured on arterial5's validation seeds (docs/offline.md, "Wide exploration and a
    wider bound" and "A critic ensemble"): exact zero-sum projection, the critic on deviation /
-   delta, two critics per agent (their minimum), delta 10 s;
+   delta, two critics per agent (their minimum), delta 15 s;
    ``marl/mean_plan.json`` is the fixed-time plan that controller amounts to (its mean greens
    over the training data's states, :func:`tsc_algos.maddpg.mean_plan`);
 3. ``bench/``: current plan, NES plan, the chosen controller, its mean plan, and baselines on
@@ -78,9 +79,9 @@ class PipelineConfig:
     docs/offline.md (tsc train-offline's default is all four)"""
     mean_deviation_weight: float = OfflineConfig.mean_deviation_weight
     """weight of loss_mean_deviation (0: the paper's loss; docs/offline.md)"""
-    delta_s: float = 10.0
-    """bounded action's delta, seconds (tsc train-offline's default is 5; 10 s on the wide
-    exploration data is the best measured, docs/offline.md)"""
+    delta_s: float = 15.0
+    """bounded action's delta, seconds (tsc train-offline's default is 5; 15 s on exploration
+    data with a plan shift per episode is the best measured, docs/offline.md)"""
     bounded_projection: str = field(default="exact",
                                     metadata={"choices": PROJECTIONS})
     """bounded actor's form (tsc train-offline's default is 'centered'; docs/offline.md)"""
@@ -100,9 +101,10 @@ class PipelineConfig:
     explore_noise_s: float = 8.0
     """standard deviation of the exploration noise per green and cycle, seconds (8 s: wide
     enough for the plan steps the offline stage takes at delta 10 s, docs/offline.md)"""
-    explore_shift_s: float = 0.0
+    explore_shift_s: float = 8.0
     """standard deviation of a zero-sum shift per green drawn once per exploration episode
-    (each episode its own plan around the NES plan), seconds; 0: none (docs/offline.md)"""
+    (each episode its own plan around the NES plan), seconds; 0: none. With it the offline
+    stage takes delta 15 s stably (docs/offline.md, "Exploration with a plan shift")"""
     seed: int = NESConfig.seed
     """seed of both stages"""
     eval_seeds: tuple[int, ...] = HELDOUT_SEEDS
