@@ -161,9 +161,7 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
     data_dir = out / "nes" / "dataset"
     if cfg.explore_episodes:
         say(f"stage 1b: {cfg.explore_episodes} exploration episodes around the NES plan "
-            f"(zero-sum noise {cfg.explore_noise_s} s"
-            + (f", plan shift {cfg.explore_shift_s} s per episode)" if cfg.explore_shift_s
-               else ")"))
+            f"(zero-sum {_exploration(cfg)})")
         extra = explore(str(out / "explore"), sc, nes_plan, cfg.explore_episodes,
                         cfg.explore_noise_s, workers=workers, shift_s=cfg.explore_shift_s)
         data_dir = out / "data"
@@ -206,9 +204,7 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
              f"{list(components)}, delta {cfg.delta_s:g} s ({cfg.bounded_projection} projection, "
              f"critic on {cfg.critic_action}, {cfg.critic_ensemble} critic(s) per agent), "
              f"{iterations} iterations, dataset = the NES queries"
-             + (f" and {cfg.explore_episodes} exploration episodes (noise "
-                f"{cfg.explore_noise_s} s" + (f", plan shift {cfg.explore_shift_s} s"
-                                              if cfg.explore_shift_s else "") + ")."
+             + (f" and {cfg.explore_episodes} exploration episodes ({_exploration(cfg)})."
                 if cfg.explore_episodes else " only."),
              f"Held-out SUMO seeds {list(eval_seeds)}; mean ± std over seeds.", "",
              "| controller | waiting time (s) | delay (s) | travel time (s) |", "|---|---|---|---|"]
@@ -235,6 +231,12 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
                "mean_plan": str(fixed_path), "bench": bench, **env}
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1, default=str))
     return summary
+
+
+def _exploration(cfg: PipelineConfig) -> str:
+    """What the exploration episodes add, for the progress line and the report."""
+    shift = f", plan shift {cfg.explore_shift_s} s" if cfg.explore_shift_s else ""
+    return f"noise {cfg.explore_noise_s} s{shift}"
 
 
 def _choice_metric(fitness: str) -> str:

@@ -193,12 +193,8 @@ def mean_plan(policy: DeployedPolicy, observations: torch.Tensor) -> SignalPlan:
     with torch.no_grad():
         greens = policy.actors(obs).double().mean(0).numpy()               # [N, P] seconds
     plan = policy.base_plan
-    out = {}
-    for j, agent in enumerate(policy.agents):
-        prog = plan[agent]
-        g = np.clip(greens[j, :prog.n_greens], prog.min_green_s, prog.max_green_s)
-        out[agent] = prog.project(g, prog.cycle_s)
-    return plan.with_greens(out)
+    return plan.with_greens({a: policy.on_base_cycle(a, greens[j, :plan[a].n_greens])
+                             for j, a in enumerate(policy.agents)})
 
 
 def _policy_controller(kind: str, path: str | None, fallback: bool) -> Controller:
