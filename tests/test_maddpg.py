@@ -540,3 +540,30 @@ def test_trainer_learns_the_plan_step_and_the_policy_keeps_it(small_dataset, tmp
     obs = torch.randn(4, *trainer.data["agents", "observation"].shape[1:])
     with torch.no_grad():
         torch.testing.assert_close(policy.actors(obs), trainer.actors(obs))
+
+
+def test_trainer_learns_the_cycle_step_and_the_policy_runs_it_rounded(small_dataset, tmp_path):
+    root, sc = small_dataset
+    plan = sc.current_plan()
+    cfg = OfflineConfig(iterations=20, eval_every=20, batch_size=8, bounded_projection="exact",
+                        critic_action="deviation", cycle_step_s=12.0, lr_plan_step=0.05)
+    trainer = OfflineTrainer(root, plan, cfg, tmp_path / "m")
+    trainer.train()
+    change = float(trainer.actors.cycle_change_s().detach())
+    assert abs(change) > 0.1  # moved at its own rate (lr_actor alone: <= 20 * 1e-4 tanh units)
+    policy = load_policy(tmp_path / "m" / "policy.pt")
+    assert policy.actors.cycle_step_s == 12.0
+    # the policy file: the change rounded to whole seconds, the base plan on that cycle
+    assert float(policy.actors.cycle_change_s().detach()) == pytest.approx(round(change),
+                                                                          abs=1e-3)
+    assert policy.base_plan.shared_cycle_s == plan.shared_cycle_s + round(change)
+    obs = torch.randn(4, *trainer.data["agents", "observation"].shape[1:])
+    with torch.no_grad():
+        sums = policy.actors(obs).sum(-1)
+    lost = torch.tensor([float(p.lost_time_s) for p in plan])
+    torch.testing.assert_close(sums + lost, torch.full_like(sums, policy.base_plan.shared_cycle_s),
+                               atol=1e-3, rtol=0)
+    # a base plan with mixed cycles has no one cycle to move
+    mixed = plan.with_greens({plan.tls_ids[0]: [g + 1 for g in plan[plan.tls_ids[0]].greens_s]})
+    with pytest.raises(ValueError, match=r"cycle_step_s=12\.0 moves one shared cycle"):
+        OfflineTrainer(root, mixed, cfg, tmp_path / "n")

@@ -105,6 +105,13 @@ class PipelineConfig:
     """standard deviation of a zero-sum shift per green drawn once per exploration episode
     (each episode its own plan around the NES plan), seconds; 0: none. With it the offline
     stage takes delta 15 s stably (docs/offline.md, "Exploration with a plan shift")"""
+    explore_cycle_shift_s: float = 0.0
+    """standard deviation of a change of the shared cycle drawn once per exploration episode
+    (each episode on its own cycle), seconds; 0: every episode on the NES plan's cycle. The data
+    cycle_step_s learns from (docs/offline.md, "Moving the shared cycle")"""
+    cycle_step_s: float = OfflineConfig.cycle_step_s
+    """bound (s) of stage 2's learned change of the shared cycle, one for all intersections
+    (0: the NES plan's cycle; tsc train-offline --cycle-step-s)"""
     seed: int = NESConfig.seed
     """seed of both stages"""
     eval_seeds: tuple[int, ...] = HELDOUT_SEEDS
@@ -122,7 +129,8 @@ class PipelineConfig:
         self.eval_seeds = tuple(self.eval_seeds)
         self.validation_seeds = tuple(self.validation_seeds)
         self.baselines = tuple(self.baselines)
-        for name in ("explore_noise_s", "explore_shift_s"):  # refused now, not after NES
+        for name in ("explore_noise_s", "explore_shift_s", "explore_cycle_shift_s",
+                     "cycle_step_s"):  # refused now, not after NES
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name}={v!r}; expected seconds >= 0 (0: none)")
@@ -163,7 +171,8 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
         say(f"stage 1b: {cfg.explore_episodes} exploration episodes around the NES plan "
             f"(zero-sum {_exploration(cfg)})")
         extra = explore(str(out / "explore"), sc, nes_plan, cfg.explore_episodes,
-                        cfg.explore_noise_s, workers=workers, shift_s=cfg.explore_shift_s)
+                        cfg.explore_noise_s, workers=workers, shift_s=cfg.explore_shift_s,
+                        cycle_shift_s=cfg.explore_cycle_shift_s)
         data_dir = out / "data"
         OfflineDataset.merge(data_dir, [OfflineDataset.open(out / "nes" / "dataset"), extra])
 
@@ -176,6 +185,7 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
                                 delta_s=cfg.delta_s, bounded_projection=cfg.bounded_projection,
                                 critic_action=cfg.critic_action,
                                 critic_ensemble=cfg.critic_ensemble,
+                                cycle_step_s=cfg.cycle_step_s,
                                 torch_threads=cfg.torch_threads)
     trainer = OfflineTrainer(data_dir, nes_plan, offline_cfg, out / "marl",
                              evaluate_fn=process_evaluator(str(scenario), workers or 2))
@@ -202,7 +212,9 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
              f"{'NES' if cfg.method == 'nes' else 'CMA-ES'}: {nes['queries']} queries "
              f"(budget {budget}, fitness {cfg.fitness}, seed {seed}); offline MADDPG: components "
              f"{list(components)}, delta {cfg.delta_s:g} s ({cfg.bounded_projection} projection, "
-             f"critic on {cfg.critic_action}, {cfg.critic_ensemble} critic(s) per agent), "
+             f"critic on {cfg.critic_action}, {cfg.critic_ensemble} critic(s) per agent"
+             + (f", shared-cycle step up to {cfg.cycle_step_s:g} s" if cfg.cycle_step_s else "")
+             + "), "
              f"{iterations} iterations, dataset = the NES queries"
              + (f" and {cfg.explore_episodes} exploration episodes ({_exploration(cfg)})."
                 if cfg.explore_episodes else " only."),
@@ -236,7 +248,9 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
 def _exploration(cfg: PipelineConfig) -> str:
     """What the exploration episodes add, for the progress line and the report."""
     shift = f", plan shift {cfg.explore_shift_s} s" if cfg.explore_shift_s else ""
-    return f"noise {cfg.explore_noise_s} s{shift}"
+    cycle = (f", cycle shift {cfg.explore_cycle_shift_s} s" if cfg.explore_cycle_shift_s
+             else "")
+    return f"noise {cfg.explore_noise_s} s{shift}{cycle}"
 
 
 def _choice_metric(fitness: str) -> str:

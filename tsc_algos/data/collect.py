@@ -43,6 +43,9 @@ class PlanSource:
     ``noise_s``: per green and cycle; ``shift_s``: per green and *episode*, drawn once at the
     episode's start (with ``zero_sum`` its mean per intersection removed), so each episode runs
     its own shifted plan, long enough for the queues to settle in that plan's regime.
+    ``cycle_shift_s``: the standard deviation of a change of the plan's shared cycle, drawn once
+    per episode (:func:`episode_cycle_plan`): the episode runs the plan projected onto its own
+    cycle, shift and noise around that.
     """
 
     plan_json: str
@@ -50,6 +53,7 @@ class PlanSource:
     name: str = "plan"
     zero_sum: bool = False
     shift_s: float = 0.0
+    cycle_shift_s: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -104,15 +108,41 @@ class _NoisyPlanPolicy:
         return prog.project(x, prog.cycle_s)
 
 
+def episode_cycle_plan(plan: SignalPlan, cycle_shift_s: float, seed: int,
+                       episode: int) -> SignalPlan:
+    """``plan`` projected onto its shared cycle plus ``round(N(0, cycle_shift_s))`` seconds,
+    drawn from the episode's own stream (``[seed, episode, 11]``, apart from the shift's and the
+    noise's, so they draw what they drew without it) and clipped to the plan's feasible shared
+    cycles; ``cycle_shift_s = 0`` returns ``plan`` itself.
+
+    Every NES member and per-cycle exploration episode runs one cycle within a few seconds of
+    the base plan's, so data recorded that way cannot tell the offline stage what another
+    shared cycle does; episodes on their own cycle can (``OfflineConfig.cycle_step_s``).
+    """
+    if not cycle_shift_s:
+        return plan
+    cycle = plan.shared_cycle_s
+    if cycle is None:
+        raise ValueError(f"cycle_shift_s={cycle_shift_s}: needs a plan with one shared cycle "
+                         f"(this plan's cycles are {plan.cycles_s})")
+    lo, hi = plan.shared_cycle_range_s
+    change = np.random.default_rng([seed, episode, 11]).normal(0.0, cycle_shift_s)
+    return plan.project(int(np.clip(cycle + round(float(change)), lo, hi)))
+
+
 def _source_env(sc: Scenario, source, seed: int, episode: int, env_kwargs: dict):
     """The traced env a source runs in, its policy, and its provenance for the chunk."""
     if isinstance(source, PlanSource):
-        env = CycleSignalEnv(sc, plan=SignalPlan.from_json(source.plan_json), record_trace=True,
-                             **env_kwargs)
+        plan = episode_cycle_plan(SignalPlan.from_json(source.plan_json), source.cycle_shift_s,
+                                  seed, episode)
+        env = CycleSignalEnv(sc, plan=plan, record_trace=True, **env_kwargs)
         policy = _NoisyPlanPolicy(env.base_plan, source.noise_s, seed, episode, source.zero_sum,
                                   source.shift_s)
-        return env, policy, {"source": source.name, "noise_s": source.noise_s,
-                             "zero_sum": source.zero_sum, "shift_s": source.shift_s}
+        info = {"source": source.name, "noise_s": source.noise_s,
+                "zero_sum": source.zero_sum, "shift_s": source.shift_s}
+        if source.cycle_shift_s:
+            info.update(cycle_shift_s=source.cycle_shift_s, cycle_s=plan.shared_cycle_s)
+        return env, policy, info
     env, policy = controller_env(sc, source.controller, record_trace=True, **env_kwargs)
     return env, policy, {"source": source.name or source.controller}
 
@@ -193,7 +223,8 @@ def _record_missing(root: str, chunk_id: str, scenario: Scenario, source, seed: 
 
 def explore(root: str, scenario: str | Scenario, plan: SignalPlan, episodes: int,
             noise_s: float = 2.0, workers: int | None = None,
-            env_kwargs: dict | None = None, shift_s: float = 0.0) -> OfflineDataset:
+            env_kwargs: dict | None = None, shift_s: float = 0.0,
+            cycle_shift_s: float = 0.0) -> OfflineDataset:
     """``episodes`` episodes of ``plan`` with per-cycle zero-sum noise of ``noise_s`` seconds per
     green, recorded into ``root``: action diversity *within* episodes for the offline stage.
 
@@ -207,13 +238,21 @@ def explore(root: str, scenario: str | Scenario, plan: SignalPlan, episodes: int
     drawn once per episode: per-cycle noise alone keeps every episode in the plan's own traffic
     regime (its queues), while a lasting change of the greens, which is what the learned
     actors take, moves the queues to another one; shifted episodes record those regimes.
+
+    ``cycle_shift_s`` > 0 runs each episode on its own shared cycle as well, the plan's plus
+    ``N(0, cycle_shift_s)`` rounded (:func:`episode_cycle_plan`), the data an offline stage that
+    moves the shared cycle (``OfflineConfig.cycle_step_s``) learns that move from.
     """
     from tsc_env.seeds import EXPLORATION_SEED_BASE
 
-    for name, v in (("episodes", episodes), ("noise_s", noise_s), ("shift_s", shift_s)):
+    for name, v in (("episodes", episodes), ("noise_s", noise_s), ("shift_s", shift_s),
+                    ("cycle_shift_s", cycle_shift_s)):
         if not (np.isfinite(v) and v >= 0):
             raise ValueError(f"{name}={v!r}; expected a number >= 0 (episodes, seconds)")
+    if cycle_shift_s and plan.shared_cycle_s is None:
+        raise ValueError(f"cycle_shift_s={cycle_shift_s}: needs a plan with one shared cycle "
+                         f"(this plan's cycles are {plan.cycles_s})")
     src = PlanSource(plan.to_json(), float(noise_s), "explore", zero_sum=True,
-                     shift_s=float(shift_s))
+                     shift_s=float(shift_s), cycle_shift_s=float(cycle_shift_s))
     return collect(root, scenario, [src], [EXPLORATION_SEED_BASE + k for k in range(episodes)],
                    workers=workers, env_kwargs=env_kwargs)

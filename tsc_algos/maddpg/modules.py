@@ -115,25 +115,30 @@ class Actors(nn.Module):
         raise NotImplementedError
 
 
-def project_zero_sum_box(u: torch.Tensor, low: torch.Tensor, high: torch.Tensor
-                         ) -> torch.Tensor:
-    """The Euclidean projection of ``u`` [..., n] onto ``{d : sum d = 0, low <= d <= high}``.
+def project_zero_sum_box(u: torch.Tensor, low: torch.Tensor, high: torch.Tensor,
+                         total: torch.Tensor | float | None = None) -> torch.Tensor:
+    """The Euclidean projection of ``u`` [..., n] onto ``{d : sum d = total, low <= d <= high}``
+    (``total`` 0 unless given: zero-sum deviations; a tensor broadcast to ``[..., 1]``).
 
     The projection is ``clip(u - tau, low, high)`` with the scalar ``tau`` that makes the sum
-    zero. ``s(tau) = sum clip(u - tau, low, high)`` is non-increasing and linear between its
-    ``2 n`` breakpoints ``u - high`` and ``u - low``, so ``tau`` is found in closed form: ``s``
-    at every breakpoint, the largest breakpoint where ``s >= 0`` and the smallest where
-    ``s <= 0`` (adjacent ones), and the linear interpolation between them (no iteration, one
-    batched computation). The gradient is the projection's own: with the clipped coordinates
-    fixed at their bounds, ``tau`` is recomputed from the free ones, so ``d`` moves in the
-    zero-sum directions of the free coordinates only. Needs ``low <= 0 <= high`` (``d = 0`` is
-    feasible).
+    ``total``. ``s(tau) = sum clip(u - tau, low, high) - total`` is non-increasing and linear
+    between its ``2 n`` breakpoints ``u - high`` and ``u - low``, so ``tau`` is found in closed
+    form: ``s`` at every breakpoint, the largest breakpoint where ``s >= 0`` and the smallest
+    where ``s <= 0`` (adjacent ones), and the linear interpolation between them (no iteration,
+    one batched computation). The gradient is the projection's own: with the clipped
+    coordinates fixed at their bounds, ``tau`` is recomputed from the free ones, so ``d`` moves
+    in the sum-keeping directions of the free coordinates, and with ``total`` (a learned cycle
+    change) every free coordinate by ``1 / (number free)`` of it. Needs
+    ``sum low <= total <= sum high`` (the set is not empty).
     """
+    total_t = torch.as_tensor(0.0 if total is None else total, dtype=u.dtype, device=u.device)
+    total_t = total_t.reshape(1) if total_t.dim() == 0 else total_t
     with torch.no_grad():
         low_b, high_b = torch.broadcast_tensors(u, low, high)[1:]
+        c = total_t.detach()
         t = torch.cat([u - high_b, u - low_b], dim=-1)                    # [..., 2n]
         s = torch.minimum(torch.maximum(u.unsqueeze(-2) - t.unsqueeze(-1), low_b.unsqueeze(-2)),
-                          high_b.unsqueeze(-2)).sum(-1)                   # s(t) [..., 2n]
+                          high_b.unsqueeze(-2)).sum(-1) - c               # s(t) [..., 2n]
         inf = torch.full_like(t, math.inf)
         t_a = torch.where(s >= 0, t, -inf).amax(-1, keepdim=True)  # s(min t) = sum high >= 0
         t_b = torch.where(s <= 0, t, inf).amin(-1, keepdim=True)   # s(max t) = sum low <= 0
@@ -148,7 +153,8 @@ def project_zero_sum_box(u: torch.Tensor, low: torch.Tensor, high: torch.Tensor
     k = free.sum(-1, keepdim=True)
     fixed = torch.where(at_high, high_b, torch.zeros_like(u)) + torch.where(at_low, low_b,
                                                                             torch.zeros_like(u))
-    tau = ((u * free).sum(-1, keepdim=True) + fixed.sum(-1, keepdim=True)) / k.clamp_min(1)
+    tau = ((u * free).sum(-1, keepdim=True) + fixed.sum(-1, keepdim=True) - total_t
+           ) / k.clamp_min(1)
     d = torch.where(free, u - tau, fixed)
     return torch.minimum(torch.maximum(d, low_b), high_b)
 
@@ -183,6 +189,17 @@ class BoundedActors(Actors):
     while its state-dependent part stays within ``delta``: a wide network bound instead lets
     the critic's errors in single states swing the greens by the whole bound
     (docs/offline.md, "Wide exploration and a wider bound").
+
+    ``cycle_step_s > 0`` (``"exact"`` only) moves the *shared cycle*: one learned parameter
+    ``cycle_shift`` for all intersections (zero at the start), the cycle change
+    ``c = cycle_step_s tanh(cycle_shift)`` seconds, and every intersection's deviations are
+    projected onto ``{sum d = c}`` instead of ``{sum d = 0}``. All intersections then run the
+    same cycle ``C + c`` in every cycle, so their coordination is kept (the paper's shared-cycle
+    constraint, one cycle for all, at a learned length); the state-dependent part stays
+    zero-sum around it. An exported policy's base plan is the base plan on that cycle
+    (:func:`tsc_algos.maddpg.policy.export_policy`, the change rounded to whole seconds), which
+    is the cycle the env then runs. Learning it needs data on other cycles than the base
+    plan's (``tsc data explore --cycle-shift-s``).
     """
 
     @property
@@ -195,24 +212,27 @@ class BoundedActors(Actors):
     def __init__(self, obs_dims, n_greens, obs_norm, base_greens: torch.Tensor, delta_s: float,
                  hidden=(64, 64), projection: str = "centered",
                  min_greens: torch.Tensor | None = None, max_greens: torch.Tensor | None = None,
-                 plan_step_s: float = 0.0):
+                 plan_step_s: float = 0.0, cycle_step_s: float = 0.0):
         super().__init__(obs_dims, n_greens, obs_norm, hidden)
         if projection not in self.PROJECTIONS:
             raise ValueError(f"projection={projection!r}; valid: {list(self.PROJECTIONS)}")
-        if not (math.isfinite(plan_step_s) and plan_step_s >= 0):
-            raise ValueError(f"plan_step_s={plan_step_s!r}; expected seconds >= 0 (0: off)")
-        if plan_step_s > 0 and projection != "exact":
-            raise ValueError(f"plan_step_s={plan_step_s} needs projection='exact' (got "
-                             f"{projection!r}): only the exact projection keeps the shifted "
-                             "greens feasible")
+        for name, v in (("plan_step_s", plan_step_s), ("cycle_step_s", cycle_step_s)):
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"{name}={v!r}; expected seconds >= 0 (0: off)")
+            if v > 0 and projection != "exact":
+                raise ValueError(f"{name}={v} needs projection='exact' (got {projection!r}): "
+                                 "only the exact projection keeps the shifted greens feasible")
         base = torch.as_tensor(base_greens, dtype=torch.float32)
         self.register_buffer("base", base)  # [N, P]
         self.delta_s = float(delta_s)
         self.plan_step_s = float(plan_step_s)
+        self.cycle_step_s = float(cycle_step_s)
         self.projection = projection
         if self.plan_step_s > 0:
             self.plan_shift = nn.Parameter(torch.zeros_like(base))  # [N, P], tanh units
-        reach = self.delta_s + self.plan_step_s
+        if self.cycle_step_s > 0:
+            self.cycle_shift = nn.Parameter(torch.zeros(1))  # one for all, tanh units
+        reach = self.delta_s + self.plan_step_s + self.cycle_step_s
         lo = -reach * torch.ones_like(base)
         hi = reach * torch.ones_like(base)
         if min_greens is not None:
@@ -222,8 +242,22 @@ class BoundedActors(Actors):
         if bool((lo > 0).any() or (hi < 0).any()):
             raise ValueError("base_greens lie outside [min_greens, max_greens]: no feasible "
                              "deviation")
+        if self.cycle_step_s > 0:
+            for j, n in enumerate(self.n_greens):
+                room = (abs(float(lo[j, :n].sum())), abs(float(hi[j, :n].sum())))
+                if min(room) < self.cycle_step_s:
+                    raise ValueError(f"cycle_step_s={self.cycle_step_s}: agent {j}'s greens can "
+                                     f"shorten its cycle by {room[0]:g} s and lengthen it by "
+                                     f"{room[1]:g} s within their bounds; valid: at most "
+                                     f"{min(room):g} s")
         self.register_buffer("dev_low", lo)    # [N, P] seconds, <= 0
         self.register_buffer("dev_high", hi)   # [N, P] seconds, >= 0
+
+    def cycle_change_s(self) -> torch.Tensor:
+        """The learned change of the shared cycle ([1], seconds; zero without a cycle step)."""
+        if self.cycle_step_s > 0:
+            return self.cycle_step_s * torch.tanh(self.cycle_shift)
+        return self.base.new_zeros(1)
 
     def squash(self, raw: torch.Tensor, j: int) -> torch.Tensor:
         n = self.n_greens[j]
@@ -232,13 +266,14 @@ class BoundedActors(Actors):
             d = self.delta_s * t
             return self.base[j, :n] + torch.minimum(torch.maximum(d, self.dev_low[j, :n]),
                                                     self.dev_high[j, :n])
-        if n == 1:  # zero-sum: a single green has no freedom (its only deviation is 0)
+        if n == 1 and self.cycle_step_s == 0:  # zero-sum: a single green has no freedom
             return self.base[j, :n] + 0.0 * t
         if self.projection == "exact":
             u = self.delta_s * t
             if self.plan_step_s > 0:
                 u = u + self.plan_step_s * torch.tanh(self.plan_shift[j, :n])
-            d = project_zero_sum_box(u, self.dev_low[j, :n], self.dev_high[j, :n])
+            total = self.cycle_change_s() if self.cycle_step_s > 0 else None
+            d = project_zero_sum_box(u, self.dev_low[j, :n], self.dev_high[j, :n], total)
             return self.base[j, :n] + d
         return self.base[j, :n] + 0.5 * self.delta_s * (t - t.mean(-1, keepdim=True))
 

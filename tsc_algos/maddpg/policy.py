@@ -20,6 +20,7 @@ stripped); an observation that is ``None`` or not finite is then an error.
 
 from __future__ import annotations
 
+import math
 import os
 import pickle
 from collections.abc import Mapping
@@ -38,15 +39,34 @@ FORMAT = "tsc-policy/1"
 
 def export_policy(actors: Actors, base_plan: SignalPlan, spec: DatasetSpec,
                   path: str | os.PathLike, info: Mapping | None = None) -> Path:
+    """Write ``actors`` with ``base_plan`` to ``path`` atomically (see the module docstring).
+
+    Bounded actors with a learned shared-cycle change (``cycle_step_s > 0``) are written with
+    the change rounded to whole seconds and ``base_plan`` projected onto that cycle: the plan
+    the env runs them on (its shared cycle) and the fixed-time fallback."""
     path = Path(path)
     kind = "bounded" if isinstance(actors, BoundedActors) else "unbounded"
-    payload = {"format": FORMAT, "kind": kind, "state_dict": actors.state_dict(),
+    state = actors.state_dict()
+    info = dict(info or {})
+    cycle_step = float(getattr(actors, "cycle_step_s", 0.0) or 0.0)
+    if cycle_step > 0:
+        cycle = base_plan.shared_cycle_s
+        if cycle is None:
+            raise ValueError("a learned cycle change needs a base plan with one shared cycle; "
+                             f"this one has {base_plan.cycles_s}")
+        change = round(float(actors.cycle_change_s().detach()))
+        x = min(max(change / cycle_step, -1 + 1e-6), 1 - 1e-6)
+        state["cycle_shift"] = torch.full_like(state["cycle_shift"], math.atanh(x))
+        base_plan = base_plan.project(cycle + change)
+        info.update(cycle_change_s=change, cycle_s=cycle + change)
+    payload = {"format": FORMAT, "kind": kind, "state_dict": state,
                "obs_dims": list(spec.obs_dims), "n_greens": list(spec.n_greens),
                "delta_s": getattr(actors, "delta_s", None),
                "projection": getattr(actors, "projection", None),
                "plan_step_s": getattr(actors, "plan_step_s", 0.0),
+               "cycle_step_s": cycle_step,
                "base_plan": base_plan.to_json(),
-               "spec": spec.to_dict(), "info": dict(info or {})}
+               "spec": spec.to_dict(), "info": info}
     tmp = path.with_suffix(path.suffix + ".tmp")
     torch.save(payload, tmp)
     os.replace(tmp, path)
@@ -165,7 +185,8 @@ def load_policy(path: str | os.PathLike, fallback: bool = True) -> DeployedPolic
         actors = BoundedActors(data["obs_dims"], data["n_greens"], norm, torch.zeros(N, P),
                                data["delta_s"],
                                projection=data.get("projection") or "centered",
-                               plan_step_s=float(data.get("plan_step_s") or 0.0))
+                               plan_step_s=float(data.get("plan_step_s") or 0.0),
+                               cycle_step_s=float(data.get("cycle_step_s") or 0.0))
     else:
         actors = UnboundedActors(data["obs_dims"], data["n_greens"], norm, torch.zeros(N, P),
                                  torch.zeros(N, P))

@@ -107,7 +107,13 @@ class OfflineConfig:
     green on top of the state-dependent delta, the actor's own fixed-plan step (0: off;
     docs/offline.md, "Wide exploration and a wider bound")"""
     lr_plan_step: float = 1e-3
-    """Adam learning rate of the plan step's parameters (tanh units; with plan_step_s > 0)"""
+    """Adam learning rate of the plan step's and the cycle step's parameters (tanh units; with
+    plan_step_s or cycle_step_s > 0)"""
+    cycle_step_s: float = 0.0
+    """bounded actors, exact projection, a base plan with one shared cycle: bound (s) of a
+    learned change of the shared cycle, one for all intersections (each one's deviations then
+    sum to it); the exported policy's base plan is the base plan on the changed cycle (0: off,
+    the base plan's cycle; docs/offline.md, "Moving the shared cycle")"""
     critic_ensemble: int = 1
     """critics per agent (K): each member is regressed on the same targets, the targets and the
     actor use their minimum (clipped double Q, SAC-N's pessimism); 1: one critic, the paper's"""
@@ -183,15 +189,17 @@ class OfflineConfig:
                             ("actor_rows", ACTOR_ROWS)):
             if getattr(self, name) not in valid:
                 raise ValueError(f"{name}={getattr(self, name)!r}; valid: {list(valid)}")
-        if self.plan_step_s > 0 and not (self.has("bounded")
-                                         and self.bounded_projection == "exact"):
-            raise ValueError(f"plan_step_s={self.plan_step_s} needs the bounded component with "
-                             f"bounded_projection='exact' (got components={self.components}, "
-                             f"bounded_projection={self.bounded_projection!r})")
+        for name in ("plan_step_s", "cycle_step_s"):
+            if getattr(self, name) > 0 and not (self.has("bounded")
+                                                and self.bounded_projection == "exact"):
+                raise ValueError(f"{name}={getattr(self, name)} needs the bounded component "
+                                 f"with bounded_projection='exact' (got components="
+                                 f"{self.components}, bounded_projection="
+                                 f"{self.bounded_projection!r})")
         if int(self.critic_ensemble) != self.critic_ensemble or self.critic_ensemble < 1:
             raise ValueError(f"critic_ensemble={self.critic_ensemble}; expected an integer >= 1")
         for name in ("deviation_penalty", "bc_weight", "critic_warmup", "src_near_s",
-                     "plan_step_s", "lr_plan_step"):
+                     "plan_step_s", "lr_plan_step", "cycle_step_s"):
             if getattr(self, name) < 0:
                 raise ValueError(f"{name}={getattr(self, name)}; expected >= 0")
         self.components = tuple(self.components)
@@ -279,6 +287,10 @@ class OfflineTrainer:
         torch.manual_seed(config.seed)
         if config.torch_threads > 0:
             torch.set_num_threads(config.torch_threads)
+        if config.cycle_step_s > 0 and base_plan.shared_cycle_s is None:
+            raise ValueError(f"cycle_step_s={config.cycle_step_s} moves one shared cycle; the "
+                             f"base plan's cycles differ ({base_plan.cycles_s}): give a plan "
+                             "with one cycle, or cycle_step_s=0")
         self.config, self.base_plan = config, base_plan
         self.out = Path(out_dir)
         self.out.mkdir(parents=True, exist_ok=True)
@@ -378,7 +390,7 @@ class OfflineTrainer:
             actors = BoundedActors(spec.obs_dims, n_greens, self.obs_norm, self.base_greens,
                                    cfg.delta_s, projection=cfg.bounded_projection,
                                    min_greens=lo_g, max_greens=hi_g,
-                                   plan_step_s=cfg.plan_step_s)
+                                   plan_step_s=cfg.plan_step_s, cycle_step_s=cfg.cycle_step_s)
         else:
             actors = UnboundedActors(spec.obs_dims, n_greens, self.obs_norm, lo_g, hi_g)
         scale = float(max(max(p.max_green_s) for p in plan))
@@ -415,7 +427,7 @@ class OfflineTrainer:
         self.loss.set_keys(reward=self.reward_key)
         self.updater = SoftUpdate(self.loss, tau=cfg.tau)
         actor_params = dict(self.loss.actor_network_params.items(True, True))
-        plan_keys = [k for k in actor_params if _last(k) == "plan_shift"]
+        plan_keys = [k for k in actor_params if _last(k) in ("plan_shift", "cycle_shift")]
         groups = [{"params": [v for k, v in actor_params.items() if k not in plan_keys]}]
         if plan_keys:  # the plan step learns at its own rate (tanh units, not weights)
             groups.append({"params": [actor_params[k] for k in plan_keys],
