@@ -57,10 +57,16 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
     assert len(list((out / "nes" / "dataset" / "chunks").iterdir())) == 20
     # the offline stage trained on the NES queries and the two exploration episodes
     assert len(list((out / "data" / "chunks").iterdir())) == 20 + 2
-    assert "2 exploration episodes (noise 8.0 s, plan shift 8.0 s)" in report
+    assert "2 exploration episodes (noise 8.0 s, plan shift 8.0 s, cycle shift 10.0 s)" in report
     infos = [OfflineDataset.open(out / "explore").chunk_info(c)
              for c in OfflineDataset.open(out / "explore").chunk_ids()]
     assert [i["shift_s"] for i in infos] == [8.0, 8.0]
+    assert [i["cycle_shift_s"] for i in infos] == [10.0, 10.0]
+    # the shipped controller runs the shared cycle it learned (whole seconds, within 15 s)
+    nes_cycle = SignalPlan.load(out / "nes" / "plan.json").shared_cycle_s
+    chosen_cycle = load_policy(out / "marl" / "chosen.pt").base_plan.shared_cycle_s
+    assert abs(chosen_cycle - nes_cycle) <= 15
+    assert f"runs a {chosen_cycle} s shared cycle (the NES plan's: {nes_cycle} s" in report
     curve = json.loads((out / "marl" / "curve.json").read_text())
     assert [r["iteration"] for r in curve] == [2, 4]
     assert all(r["waiting_time_s"] > 0 for r in curve)  # evaluated in separate processes
@@ -87,7 +93,8 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
     assert policy.base_plan == nes_plan  # offline MADDPG is bounded around the NES plan
     # with the pipeline's defaults: the exact projection, delta 15 s
     assert policy.actors.projection == "exact" and policy.actors.delta_s == 15.0
-    assert ("delta 15 s (exact projection, critic on deviation, 2 critic(s) per agent)"
+    assert ("delta 15 s (exact projection, critic on deviation, 2 critic(s) per agent, "
+            "shared-cycle step up to 15 s)"
             in report)
     # the fixed plan the chosen controller amounts to, over the training data's states
     transitions, _ = OfflineDataset.open(out / "data").load()

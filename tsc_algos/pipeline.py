@@ -105,13 +105,17 @@ class PipelineConfig:
     """standard deviation of a zero-sum shift per green drawn once per exploration episode
     (each episode its own plan around the NES plan), seconds; 0: none. With it the offline
     stage takes delta 15 s stably (docs/offline.md, "Exploration with a plan shift")"""
-    explore_cycle_shift_s: float = 0.0
+    explore_cycle_shift_s: float = 10.0
     """standard deviation of a change of the shared cycle drawn once per exploration episode
     (each episode on its own cycle), seconds; 0: every episode on the NES plan's cycle. The data
     cycle_step_s learns from (docs/offline.md, "Moving the shared cycle")"""
-    cycle_step_s: float = OfflineConfig.cycle_step_s
+    cycle_step_s: float = 15.0
     """bound (s) of stage 2's learned change of the shared cycle, one for all intersections
-    (0: the NES plan's cycle; tsc train-offline --cycle-step-s)"""
+    (0: the NES plan's cycle; tsc train-offline's default is 0; docs/offline.md, "Moving the
+    shared cycle")"""
+    lr_plan_step: float = 0.003
+    """Adam learning rate of the cycle step's parameter, tanh units (tsc train-offline's
+    default is 0.001; 0.003 was the better of the two on the validation seeds)"""
     seed: int = NESConfig.seed
     """seed of both stages"""
     eval_seeds: tuple[int, ...] = HELDOUT_SEEDS
@@ -130,10 +134,11 @@ class PipelineConfig:
         self.validation_seeds = tuple(self.validation_seeds)
         self.baselines = tuple(self.baselines)
         for name in ("explore_noise_s", "explore_shift_s", "explore_cycle_shift_s",
-                     "cycle_step_s"):  # refused now, not after NES
+                     "cycle_step_s", "lr_plan_step"):  # refused now, not after NES
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise ValueError(f"{name}={v!r}; expected seconds >= 0 (0: none)")
+                raise ValueError(f"{name}={v!r}; expected a finite number >= 0 (seconds, or the "
+                                 "learning rate; 0: none)")
         if int(self.explore_episodes) != self.explore_episodes or self.explore_episodes < 0:
             raise ValueError(f"explore_episodes={self.explore_episodes!r}; expected an integer "
                              ">= 0 (0: the NES queries only)")
@@ -186,6 +191,7 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
                                 critic_action=cfg.critic_action,
                                 critic_ensemble=cfg.critic_ensemble,
                                 cycle_step_s=cfg.cycle_step_s,
+                                lr_plan_step=cfg.lr_plan_step,
                                 torch_threads=cfg.torch_threads)
     trainer = OfflineTrainer(data_dir, nes_plan, offline_cfg, out / "marl",
                              evaluate_fn=process_evaluator(str(scenario), workers or 2))
@@ -196,6 +202,7 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
     metric = _choice_metric(cfg.fitness)
     say(f"chosen checkpoint: iteration {chosen['iteration']} ({metric} "
         f"{chosen[metric]:.2f} on validation seeds {list(cfg.validation_seeds)})")
+    chosen_cycle = load_policy(policy_path).base_plan.shared_cycle_s
     # the fixed plan the chosen controller amounts to, over the training data's states
     transitions, _ = OfflineDataset.open(data_dir).load()
     fixed_path = out / "marl" / "mean_plan.json"
@@ -231,6 +238,10 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
     lines += [f"- iteration {r['iteration']}: {r.get(metric, float('nan')):.2f} s"
               + (" (chosen)" if r["iteration"] == chosen["iteration"] else "")
               for r in curve]
+    if cfg.cycle_step_s:
+        lines += ["", f"The chosen controller runs a {chosen_cycle} s shared cycle (the NES "
+                  f"plan's: {nes_plan.shared_cycle_s} s; learned, at most {cfg.cycle_step_s:g} s "
+                  "away)."]
     lines += ["", "Offline MADDPG's mean plan: the chosen controller's mean greens over the "
               "training data's states as a fixed-time plan (`marl/mean_plan.json`; "
               "docs/offline.md).", "", "Figures: `nes/figures/*.png`, `bench/waiting_time.png`."]
