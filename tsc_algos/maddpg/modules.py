@@ -9,7 +9,9 @@ policy carries them).
 - :class:`BoundedActors` (the paper's bounded action): ``greens = base + d`` with ``|d| <= delta``
   and, per intersection, ``sum d = 0``, so the cycle stays the base plan's: either the exact
   projection onto that set within the plan's green bounds (``projection="exact"``, what the env
-  runs unchanged) or the earlier centered tanh (``"centered"``, freedom ``delta (n-1)/n``).
+  runs unchanged) or the earlier centered tanh (``"centered"``, freedom ``delta (n-1)/n``);
+  with ``cycle_step_s`` the exact form moves every intersection's cycle by one learned change
+  (``sum d = c`` for all), the shared cycle kept shared.
 - :class:`UnboundedActors` (ablation): ``greens = lo + (hi - lo) * sigmoid(f(o))`` over the bounds.
 """
 
