@@ -201,9 +201,10 @@ def mean_plan(policy: DeployedPolicy, observations: torch.Tensor) -> SignalPlan:
     projected onto its cycle in whole seconds (largest remainder); offsets and every other
     field are the base plan's.
 
-    On arterial5 this plan keeps the learned controller's whole gain over the NES plan
-    (docs/offline.md, "the controller's own fixed plan"): what an engineer who deploys fixed
-    time takes from the offline stage.
+    On arterial5 this plan kept the whole gain over the NES plan of the delta-10 controllers
+    (docs/offline.md, "the controller's own fixed plan") but not of every controller (the
+    cycle-step controller of ``make demo``: its mean plan is 4% above the NES plan): what an
+    engineer who deploys fixed time would take from the offline stage, to be benched before.
     """
     obs = torch.as_tensor(observations, dtype=torch.float32)
     n_agents = len(policy.agents)
