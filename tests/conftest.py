@@ -41,6 +41,41 @@ def pytest_runtest_setup(item):
         require(*mark.args, **mark.kwargs)
 
 
+def reference_tau(u, lo, hi, total: float = 0.0) -> float:
+    """tau with sum clip(u - tau, lo, hi) = total, by a float64 bisection written independently
+    of :func:`tsc_algos.maddpg.modules.project_zero_sum_box` (numpy arrays [n])."""
+    import numpy as np
+
+    a, b = float((u - hi).min()) - 1.0, float((u - lo).max()) + 1.0
+    for _ in range(200):
+        m = 0.5 * (a + b)
+        if np.clip(u - m, lo, hi).sum() > total:
+            a = m
+        else:
+            b = m
+    return 0.5 * (a + b)
+
+
+def exact_actors_3x2(delta: float = 5.0, raw=((0.0, 0.0, 0.0), (0.0, 0.0)), **steps):
+    """Exact-projection bounded actors on two hand-made intersections (base greens
+    [[60, 40, 20], [80, 30, pad]], bounds [10, 90] s) whose networks output the constant
+    ``raw``; ``steps``: ``plan_step_s`` / ``cycle_step_s``."""
+    import torch
+
+    from tsc_algos.maddpg import BoundedActors, Normalizer
+
+    norm = Normalizer(torch.zeros(2, 3), torch.ones(2, 3))
+    a = BoundedActors([3, 3], [3, 2], norm, torch.tensor([[60.0, 40.0, 20.0], [80.0, 30.0, 0.0]]),
+                      delta, hidden=(8,), projection="exact",
+                      min_greens=torch.tensor([[10.0] * 3, [10.0, 10.0, 0.0]]),
+                      max_greens=torch.tensor([[90.0] * 3, [90.0, 90.0, 0.0]]), **steps)
+    with torch.no_grad():
+        for net, r in zip(a.nets, raw):
+            net[-1].weight.zero_()
+            net[-1].bias.copy_(torch.tensor(r))
+    return a
+
+
 def untrained_bounded_actors(env, seed: int = 0, delta_s: float = 10.0):
     """Untrained bounded actors around ``env``'s base plan (their greens differ from it) and
     the env's dataset spec: a policy to deploy without training one."""

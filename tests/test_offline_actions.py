@@ -15,21 +15,9 @@ import numpy as np
 import pytest
 import torch
 
-from tests.conftest import untrained_bounded_actors
+from tests.conftest import reference_tau, untrained_bounded_actors
 from tsc_algos.maddpg.modules import BoundedActors, Normalizer, project_zero_sum_box
 from tsc_env import CycleSignalEnv
-
-
-def _reference_tau(u: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
-    """tau with sum clip(u - tau, lo, hi) = 0, by a float64 bisection written independently."""
-    a, b = float((u - hi).min()) - 1.0, float((u - lo).max()) + 1.0
-    for _ in range(200):
-        m = 0.5 * (a + b)
-        if np.clip(u - m, lo, hi).sum() > 0:
-            a = m
-        else:
-            b = m
-    return 0.5 * (a + b)
 
 
 def test_projection_is_the_euclidean_projection_onto_the_zero_sum_box():
@@ -43,7 +31,7 @@ def test_projection_is_the_euclidean_projection_onto_the_zero_sum_box():
         np.testing.assert_allclose(d.sum(-1).numpy(), 0.0, atol=1e-9)
         for k in range(0, 200, 17):  # KKT: d = clip(u - tau, lo, hi) for the sum's tau
             x, a, b = u[k].numpy(), lo[k].numpy(), hi[k].numpy()
-            np.testing.assert_allclose(d[k].numpy(), np.clip(x - _reference_tau(x, a, b), a, b),
+            np.testing.assert_allclose(d[k].numpy(), np.clip(x - reference_tau(x, a, b), a, b),
                                        atol=1e-7)
 
 

@@ -20,7 +20,7 @@ import math
 import numpy as np
 import pytest
 import torch
-from conftest import untrained_bounded_actors
+from conftest import exact_actors_3x2, reference_tau, untrained_bounded_actors
 
 from tsc_algos.data import explore
 from tsc_algos.data.collect import episode_cycle_plan
@@ -31,18 +31,6 @@ from tsc_env.rollout import controller_env
 
 BASE = torch.tensor([[60.0, 40.0, 20.0], [80.0, 30.0, 0.0]])
 N_GREENS = [3, 2]
-
-
-def _tau(u: np.ndarray, lo: np.ndarray, hi: np.ndarray, total: float) -> float:
-    """tau with sum clip(u - tau, lo, hi) = total, by a float64 bisection written here."""
-    a, b = float((u - hi).min()) - 1.0, float((u - lo).max()) + 1.0
-    for _ in range(200):
-        m = 0.5 * (a + b)
-        if np.clip(u - m, lo, hi).sum() > total:
-            a = m
-        else:
-            b = m
-    return 0.5 * (a + b)
 
 
 def test_projection_onto_a_given_sum_is_euclidean_and_its_gradient_moves_the_sum():
@@ -62,7 +50,7 @@ def test_projection_onto_a_given_sum_is_euclidean_and_its_gradient_moves_the_sum
             x, a, b = u[k].numpy(), lo[k].numpy(), hi[k].numpy()
             t = float(total[k, 0].detach())
             np.testing.assert_allclose(d[k].detach().numpy(),
-                                       np.clip(x - _tau(x, a, b, t), a, b), atol=1e-7)
+                                       np.clip(x - reference_tau(x, a, b, t), a, b), atol=1e-7)
         (grad,) = torch.autograd.grad(d.sum(), total)
         inside = ((d > lo + 1e-6) & (d < hi - 1e-6)).any(-1)  # a free coordinate carries it
         np.testing.assert_allclose(grad[inside, 0].numpy(), 1.0, atol=1e-9)
@@ -73,16 +61,7 @@ def test_projection_onto_a_given_sum_is_euclidean_and_its_gradient_moves_the_sum
 
 
 def actors(cycle_step_s=10.0, delta=5.0, raw=((0.0, 0.0, 0.0), (0.0, 0.0))):
-    norm = Normalizer(torch.zeros(2, 3), torch.ones(2, 3))
-    a = BoundedActors([3, 3], N_GREENS, norm, BASE, delta, hidden=(8,), projection="exact",
-                      min_greens=torch.tensor([[10.0] * 3, [10.0, 10.0, 0.0]]),
-                      max_greens=torch.tensor([[90.0] * 3, [90.0, 90.0, 0.0]]),
-                      cycle_step_s=cycle_step_s)
-    with torch.no_grad():
-        for net, r in zip(a.nets, raw):
-            net[-1].weight.zero_()
-            net[-1].bias.copy_(torch.tensor(r))
-    return a
+    return exact_actors_3x2(delta, raw, cycle_step_s=cycle_step_s)
 
 
 def test_cycle_step_moves_every_intersections_cycle_by_one_learned_change():

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import pytest
 import torch
+from conftest import exact_actors_3x2
 
 from tsc_algos.maddpg import BoundedActors, Normalizer, OfflineConfig
 
@@ -20,16 +21,7 @@ N_GREENS = [3, 2]
 
 
 def actors(plan_step_s=10.0, delta=5.0, raw=((0.0, 0.0, 0.0), (0.0, 0.0))):
-    norm = Normalizer(torch.zeros(2, 3), torch.ones(2, 3))
-    a = BoundedActors([3, 3], N_GREENS, norm, BASE, delta, hidden=(8,), projection="exact",
-                      min_greens=torch.tensor([[10.0] * 3, [10.0, 10.0, 0.0]]),
-                      max_greens=torch.tensor([[90.0] * 3, [90.0, 90.0, 0.0]]),
-                      plan_step_s=plan_step_s)
-    with torch.no_grad():
-        for net, r in zip(a.nets, raw):
-            net[-1].weight.zero_()
-            net[-1].bias.copy_(torch.tensor(r))
-    return a
+    return exact_actors_3x2(delta, raw, plan_step_s=plan_step_s)
 
 
 def test_plan_step_shifts_the_plan_and_the_state_dependent_part_stays_within_delta():

@@ -202,11 +202,12 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
     metric = _choice_metric(cfg.fitness)
     say(f"chosen checkpoint: iteration {chosen['iteration']} ({metric} "
         f"{chosen[metric]:.2f} on validation seeds {list(cfg.validation_seeds)})")
-    chosen_cycle = load_policy(policy_path).base_plan.shared_cycle_s
+    chosen_policy = load_policy(policy_path)
+    chosen_cycle = chosen_policy.base_plan.shared_cycle_s
     # the fixed plan the chosen controller amounts to, over the training data's states
     transitions, _ = OfflineDataset.open(data_dir).load()
     fixed_path = out / "marl" / "mean_plan.json"
-    mean_plan(load_policy(policy_path), transitions["agents", "observation"]).save(fixed_path)
+    mean_plan(chosen_policy, transitions["agents", "observation"]).save(fixed_path)
 
     say("stage 3: evaluation on held-out seeds")
     controllers = ["current", f"plan:{out / 'nes' / 'plan.json'}",

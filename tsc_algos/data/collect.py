@@ -108,6 +108,14 @@ class _NoisyPlanPolicy:
         return prog.project(x, prog.cycle_s)
 
 
+def _shared_cycle(plan: SignalPlan, cycle_shift_s: float) -> int:
+    """The plan's shared cycle (s), which a cycle shift needs."""
+    if plan.shared_cycle_s is None:
+        raise ValueError(f"cycle_shift_s={cycle_shift_s}: needs a plan with one shared cycle "
+                         f"(this plan's cycles are {plan.cycles_s})")
+    return plan.shared_cycle_s
+
+
 def episode_cycle_plan(plan: SignalPlan, cycle_shift_s: float, seed: int,
                        episode: int) -> SignalPlan:
     """``plan`` projected onto its shared cycle plus ``round(N(0, cycle_shift_s))`` seconds,
@@ -121,10 +129,7 @@ def episode_cycle_plan(plan: SignalPlan, cycle_shift_s: float, seed: int,
     """
     if not cycle_shift_s:
         return plan
-    cycle = plan.shared_cycle_s
-    if cycle is None:
-        raise ValueError(f"cycle_shift_s={cycle_shift_s}: needs a plan with one shared cycle "
-                         f"(this plan's cycles are {plan.cycles_s})")
+    cycle = _shared_cycle(plan, cycle_shift_s)
     lo, hi = plan.shared_cycle_range_s
     change = np.random.default_rng([seed, episode, 11]).normal(0.0, cycle_shift_s)
     return plan.project(int(np.clip(cycle + round(float(change)), lo, hi)))
@@ -249,9 +254,8 @@ def explore(root: str, scenario: str | Scenario, plan: SignalPlan, episodes: int
                     ("cycle_shift_s", cycle_shift_s)):
         if not (np.isfinite(v) and v >= 0):
             raise ValueError(f"{name}={v!r}; expected a number >= 0 (episodes, seconds)")
-    if cycle_shift_s and plan.shared_cycle_s is None:
-        raise ValueError(f"cycle_shift_s={cycle_shift_s}: needs a plan with one shared cycle "
-                         f"(this plan's cycles are {plan.cycles_s})")
+    if cycle_shift_s:  # refused here, before any worker starts
+        _shared_cycle(plan, cycle_shift_s)
     src = PlanSource(plan.to_json(), float(noise_s), "explore", zero_sum=True,
                      shift_s=float(shift_s), cycle_shift_s=float(cycle_shift_s))
     return collect(root, scenario, [src], [EXPLORATION_SEED_BASE + k for k in range(episodes)],
