@@ -141,6 +141,34 @@ def test_actor_rows_original_leaves_augmented_rows_to_the_critics():
         make_loss(actor_rows="first")
 
 
+def test_actor_others_policy_is_every_critic_on_the_actors_joint_action():
+    """actor_others='policy': loss_actor = -mean_i Q_i(s, mu(s)), no data action in it, and
+    agent j's actor gets the gradient of the other agents' critics too (with 'data' it gets its
+    own critic's only, test above)."""
+    loss, td = make_loss(actor_others="policy"), batch()
+    out = loss(td)
+    obs = td["agents", "observation"]
+    with loss.actor_network_params.to_module(loss.actor_network):
+        mu = loss.actor_network.module(obs)
+    with loss.value_network_params.to_module(loss.value_network):
+        ref = -loss.value_network.module(obs, mu).mean()
+    torch.testing.assert_close(out["loss_actor"], ref)
+    other = td.clone()
+    other["agents", "action"] += 5.0                      # the data action: not in the term
+    torch.testing.assert_close(loss(other)["loss_actor"], out["loss_actor"])
+    assert not torch.allclose(loss(other)["loss_value"], out["loss_value"])
+    # agent 0's actor, pushed by agent 1's critic alone
+    params = loss.actor_network_params.detach().clone().requires_grad_(True)
+    with params.to_module(loss.actor_network):
+        mu = loss.actor_network.module(obs)
+    with loss.value_network_params.detach().to_module(loss.value_network):
+        (-loss.value_network.module(obs, mu)[:, 1].mean()).backward()
+    g0 = [g.grad for k, g in params.items(True, True) if k[:3] == ("module", "nets", "0")]
+    assert g0 and any(g is not None and g.abs().sum() > 0 for g in g0)
+    with pytest.raises(ValueError, match=r"actor_others='all'.*data.*policy"):
+        make_loss(actor_others="all")
+
+
 def test_bounded_actor_never_leaves_its_band():
     loss = make_loss(delta=5.0)
     obs = 1e4 * torch.randn(512, N, D)
@@ -279,7 +307,7 @@ def test_per_agent_batch_augmentation_trains_on_more_rows(small_dataset, tmp_pat
     assert per.data["agents", "augment_valid"].shape == (per.data.batch_size[0], 5)
     assert not per.data["agents", "augment_valid"].all()
     assert np.isfinite(per.train()[-1]["loss_actor"])
-    for name in ("ba_mode", "actor_rows"):
+    for name in ("ba_mode", "actor_rows", "actor_others"):
         with pytest.raises(ValueError, match=f"{name}='x'; valid"):
             OfflineConfig(**{name: "x"})
 

@@ -49,6 +49,15 @@ agent i's critic, actor and behaviour-cloning terms only where it is True (the r
 i's first green; for the others it holds their remaining schedule), each mean taken over the
 valid (row, agent) pairs. ``actor_rows="original"`` keeps the actor terms to the recorded
 cycle-start rows (``augment_k`` = 0): the augmented rows then teach the critics only.
+
+``actor_others="policy"`` replaces the others' data actions in the actor's objective by their
+actors' own (the centralised policy gradient of FACMAC, Peng et al. 2021)::
+
+    loss_actor = - mean_i Q_i(s, (mu_1(o_1), .., mu_N(o_N)))
+
+so agent j's greens are pushed by every agent's critic, not only its own: with rewards that
+mix in the network's (SRC), a green that helps a neighbour is learned as such, and the shared
+cycle step (one parameter for all) is moved by the joint value of the cycle it sets.
 """
 
 from __future__ import annotations
@@ -91,6 +100,7 @@ class OfflineMADDPGLoss(LossModule):
     ACTOR_LOSSES = ("loss_actor", "loss_mean_deviation", "loss_deviation", "loss_bc")
     TV_WEIGHTS = ("base", "paper", "action")
     ACTOR_ROWS = ("all", "original")
+    ACTOR_OTHERS = ("data", "policy")
     actor_network: TensorDictModule
     actor_network_params: TensorDictParams
     target_actor_network_params: TensorDictParams
@@ -106,11 +116,13 @@ class OfflineMADDPGLoss(LossModule):
                  mean_deviation_weight: float = 0.0, tv_weights: str | None = None,
                  base_cycle_s: torch.Tensor | None = None, qbar_at_phase_starts: bool = False,
                  deviation_penalty: float = 0.0, bc_weight: float = 0.0,
-                 actor_rows: str = "all"):
+                 actor_rows: str = "all", actor_others: str = "data"):
         super().__init__()
         if actor_rows not in self.ACTOR_ROWS:
             raise ValueError(f"actor_rows={actor_rows!r}; valid: {list(self.ACTOR_ROWS)}")
-        self.actor_rows = actor_rows
+        if actor_others not in self.ACTOR_OTHERS:
+            raise ValueError(f"actor_others={actor_others!r}; valid: {list(self.ACTOR_OTHERS)}")
+        self.actor_rows, self.actor_others = actor_rows, actor_others
         keys = self._AcceptedKeys()
         if not isinstance(actors, TensorDictModule):  # obs [.., N, D] -> greens [.., N, P]
             actors = TensorDictModule(actors, in_keys=[keys.observation],
@@ -267,16 +279,21 @@ class OfflineMADDPGLoss(LossModule):
         q = q_members.amin(-1)
         loss_value = self._mean(((q_members - y.unsqueeze(-1)) ** 2).mean(-1), m_critic)
 
-        # actor: agent i's own action from its policy, the others' from the dataset; agent i's
-        # Q alone by its critic (CentralCritics.each_agent: agent i's members on its joint
-        # action, all agents in one batched pass)
+        # actor: agent i's own action from its policy, the others' from the dataset (or, with
+        # actor_others="policy", from theirs); agent i's Q by its critic
+        # (CentralCritics.each_agent: agent i's members on its joint action, all agents in
+        # one batched pass)
         N = act.shape[-2]
         greens = self.actions(obs)                                            # [B, N, P]
         mine = greens.unbind(-2)
-        own = torch.eye(N, dtype=torch.bool).reshape(N, *([1] * (act.dim() - 2)), N, 1)
-        joint = torch.where(own, greens.unsqueeze(0), act.unsqueeze(0))      # [N, B, N, P]
         with self.value_network_params.detach().to_module(self.value_network):
-            q_dev = self.value_network.each_agent(obs, joint)                 # [B, N]
+            if self.actor_others == "policy":
+                q_dev = self.value_network.module(obs, greens)                # [B, N]
+            else:
+                own = torch.eye(N, dtype=torch.bool).reshape(N, *([1] * (act.dim() - 2)),
+                                                             N, 1)
+                joint = torch.where(own, greens.unsqueeze(0), act.unsqueeze(0))  # [N, B, N, P]
+                q_dev = self.value_network.each_agent(obs, joint)             # [B, N]
         loss_actor = -self._mean(q_dev, m_actor)
         out = {"pred_value": q.detach().mean(), "target_value": y.mean()}
         if self.bc_weight:  # TD3+BC: Q normalized by its batch mean magnitude (no gradient)

@@ -64,6 +64,7 @@ PROJECTIONS = BoundedActors.PROJECTIONS
 CRITIC_ACTIONS = ("max_green", "deviation", "standardize")
 BA_MODES = BatchAugmentation.MODES
 ACTOR_ROWS = OfflineMADDPGLoss.ACTOR_ROWS
+ACTOR_OTHERS = OfflineMADDPGLoss.ACTOR_OTHERS
 # what a checkpoint written before a field existed was trained with, where that is not the
 # field's default (resuming it keeps its behaviour): with tv, and always
 LEGACY_CONFIG = {"tv_states": "cycle_start"}
@@ -102,6 +103,10 @@ class OfflineConfig:
     actor_rows: str = field(default="all", metadata={"choices": ACTOR_ROWS})
     """rows the actor terms are averaged over: 'all' (every stored row, augmented ones included)
     or 'original' (the recorded cycle starts only: augmented rows then teach the critics only)"""
+    actor_others: str = field(default="data", metadata={"choices": ACTOR_OTHERS})
+    """the other agents' actions in each actor's objective: 'data' (the recorded ones,
+    MADDPG's) or 'policy' (their actors' own, FACMAC's centralised policy gradient: every
+    agent's critic pushes every actor; docs/offline.md)"""
     plan_step_s: float = 0.0
     """bounded actors, exact projection: bound (s) of a learned state-independent shift of each
     green on top of the state-dependent delta, the actor's own fixed-plan step (0: off;
@@ -186,7 +191,7 @@ class OfflineConfig:
         for name, valid in (("src_fit", SRC_FITS), ("tv_states", TV_STATES),
                             ("tv_weights", TV_WEIGHTS), ("bounded_projection", PROJECTIONS),
                             ("critic_action", CRITIC_ACTIONS), ("ba_mode", BA_MODES),
-                            ("actor_rows", ACTOR_ROWS)):
+                            ("actor_rows", ACTOR_ROWS), ("actor_others", ACTOR_OTHERS)):
             if getattr(self, name) not in valid:
                 raise ValueError(f"{name}={getattr(self, name)!r}; valid: {list(valid)}")
         for name in ("plan_step_s", "cycle_step_s"):
@@ -423,7 +428,8 @@ class OfflineTrainer:
                                                             cfg.tv_states == "phase_start"),
                                       deviation_penalty=(cfg.deviation_penalty
                                                          if bounded else 0.0),
-                                      bc_weight=cfg.bc_weight, actor_rows=cfg.actor_rows)
+                                      bc_weight=cfg.bc_weight, actor_rows=cfg.actor_rows,
+                                      actor_others=cfg.actor_others)
         self.loss.set_keys(reward=self.reward_key)
         self.updater = SoftUpdate(self.loss, tau=cfg.tau)
         actor_params = dict(self.loss.actor_network_params.items(True, True))
