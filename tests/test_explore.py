@@ -61,3 +61,14 @@ def test_a_shift_per_episode_gives_each_episode_its_own_plan(arterial5, tmp_path
     for bad in (-1.0, float("nan")):
         with pytest.raises(ValueError, match="shift_s"):
             explore(str(tmp_path / "z"), sc, plan, episodes=1, shift_s=bad)
+    # first_episode: episode 1 recorded alone is the two-episode call's second run (its seed,
+    # its draws), so runs of other settings on disjoint episodes can be merged
+    second = explore(str(tmp_path / "w"), sc, plan, episodes=1, noise_s=0.0, shift_s=4.0,
+                     workers=1, first_episode=1)
+    (cid,) = second.chunk_ids()
+    assert second.chunk_info(cid)["seed"] == EXPLORATION_SEED_BASE + 1
+    np.testing.assert_array_equal(second.load_chunk(cid)[0]["agents", "action"].numpy(),
+                                  ds.load_chunk(cid)[0]["agents", "action"].numpy())
+    for bad in (-1, 0.5):
+        with pytest.raises(ValueError, match="first_episode"):
+            explore(str(tmp_path / "z"), sc, plan, episodes=1, first_episode=bad)

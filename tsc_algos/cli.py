@@ -215,7 +215,7 @@ def cmd_data_explore(args: argparse.Namespace) -> int:
 
     ds = explore(args.out, args.scenario, SignalPlan.load(args.plan), args.episodes,
                  args.noise_s, workers=args.workers, shift_s=args.shift_s,
-                 cycle_shift_s=args.cycle_shift_s)
+                 cycle_shift_s=args.cycle_shift_s, first_episode=args.first_episode)
     console.print(f"{len(ds.chunk_ids())} episodes in {ds.root} (merge it with the NES data: "
                   "tsc data merge)")
     return 0
@@ -368,6 +368,9 @@ def build_parser(commands: Collection[str] | None = None) -> argparse.ArgumentPa
     q.add_argument("--cycle-shift-s", type=float, default=0.0,
                    help="standard deviation of a change of the shared cycle drawn once per "
                         "episode (each episode on its own cycle), seconds; 0: none")
+    q.add_argument("--first-episode", type=int, default=0,
+                   help="number of the first episode (episodes first..first+K-1, SUMO seeds "
+                        "30000 + k): runs of other settings on other episodes, to merge")
     q.add_argument("--workers", type=int, default=None)
     q.add_argument("--out", required=True, help="dataset directory (resumes)")
     q.set_defaults(func=cmd_data_explore)

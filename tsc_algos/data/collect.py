@@ -229,7 +229,7 @@ def _record_missing(root: str, chunk_id: str, scenario: Scenario, source, seed: 
 def explore(root: str, scenario: str | Scenario, plan: SignalPlan, episodes: int,
             noise_s: float = 2.0, workers: int | None = None,
             env_kwargs: dict | None = None, shift_s: float = 0.0,
-            cycle_shift_s: float = 0.0) -> OfflineDataset:
+            cycle_shift_s: float = 0.0, first_episode: int = 0) -> OfflineDataset:
     """``episodes`` episodes of ``plan`` with per-cycle zero-sum noise of ``noise_s`` seconds per
     green, recorded into ``root``: action diversity *within* episodes for the offline stage.
 
@@ -247,16 +247,23 @@ def explore(root: str, scenario: str | Scenario, plan: SignalPlan, episodes: int
     ``cycle_shift_s`` > 0 runs each episode on its own shared cycle as well, the plan's plus
     ``N(0, cycle_shift_s)`` rounded (:func:`episode_cycle_plan`), the data an offline stage that
     moves the shared cycle (``OfflineConfig.cycle_step_s``) learns that move from.
+
+    ``first_episode`` numbers the episodes ``first_episode .. first_episode + episodes - 1``
+    (their SUMO seeds and draws): episode k is the same run whichever call records it, so
+    datasets of different settings on disjoint episodes can be merged (``tsc data merge``).
     """
     from tsc_env.seeds import EXPLORATION_SEED_BASE
 
     for name, v in (("episodes", episodes), ("noise_s", noise_s), ("shift_s", shift_s),
-                    ("cycle_shift_s", cycle_shift_s)):
+                    ("cycle_shift_s", cycle_shift_s), ("first_episode", first_episode)):
         if not (np.isfinite(v) and v >= 0):
             raise ValueError(f"{name}={v!r}; expected a number >= 0 (episodes, seconds)")
     if cycle_shift_s:  # refused here, before any worker starts
         _shared_cycle(plan, cycle_shift_s)
     src = PlanSource(plan.to_json(), float(noise_s), "explore", zero_sum=True,
                      shift_s=float(shift_s), cycle_shift_s=float(cycle_shift_s))
-    return collect(root, scenario, [src], [EXPLORATION_SEED_BASE + k for k in range(episodes)],
+    if int(first_episode) != first_episode:
+        raise ValueError(f"first_episode={first_episode!r}; expected an integer >= 0")
+    seeds = [EXPLORATION_SEED_BASE + int(first_episode) + k for k in range(episodes)]
+    return collect(root, scenario, [src], seeds,
                    workers=workers, env_kwargs=env_kwargs)
