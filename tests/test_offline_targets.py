@@ -240,3 +240,43 @@ def test_behaviour_cloning_by_hand():
     plain = constant_actor_loss()(td)
     assert plain.get("loss_bc", None) is None
     torch.testing.assert_close(plain["loss_actor"], -q.mean())
+
+
+def test_time_discount_counts_each_cycle_for_the_seconds_it_lasts():
+    """discount='time': y_i = w_i r_i / scale + gamma ** w_i (1 - done) Q'_i, w_i the executed
+    cycle (greens + lost time) over the base cycle; where w_i = 1 it is the per-cycle target."""
+    lost = torch.tensor([[5.0, 5.0], [5.0, 5.0], [10.0, 0.0]])
+    base_cycle = torch.tensor([60.0, 60.0, 50.0])
+
+    def make(discount, **kw):
+        torch.manual_seed(0)
+        norm = Normalizer(torch.zeros(N, D), torch.ones(N, D))
+        actors = BoundedActors([D] * N, N_GREENS, norm, BASE, 5.0, hidden=(8,))
+        critics = CentralCritics(N, D, P, norm, 120.0, hidden=(8,))
+        return OfflineMADDPGLoss(actors, critics, gamma=0.9, reward_scale=2.0,
+                                 discount=discount, **kw)
+
+    timed = make("time", lost_time_after_green=lost, base_cycle_s=base_cycle)
+    per_cycle = make("cycle")
+    B = 2
+    g = torch.Generator().manual_seed(3)
+    td = tv_batch(B)                      # cycles 70, 60 and 50 s: w = 7/6, 1, 1
+    td.set(("next", "agents", "observation"), torch.randn(B, N, D, generator=g))
+    td.set(("next", "agents", "reward"), -10 * torch.rand(B, N, 1, generator=g))
+    td.set(("next", "done"), torch.tensor([[False], [True]]))
+    w = torch.tensor([70 / 60, 1.0, 1.0])
+    torch.testing.assert_close(timed.cycle_fraction(td), w.expand(B, N))
+    nxt = td["next", "agents", "observation"]
+    with torch.no_grad():
+        q_next = timed.q_values(nxt, timed.actions(nxt, target=True), target=True)
+    r = td["next", "agents", "reward"].squeeze(-1) / 2.0
+    alive = torch.tensor([[1.0], [0.0]])
+    y = timed.targets(td)
+    torch.testing.assert_close(y, w * r + 0.9 ** w * alive * q_next)
+    y_cycle = per_cycle.targets(td)
+    torch.testing.assert_close(y[:, 1:], y_cycle[:, 1:])
+    assert not torch.allclose(y[0, 0], y_cycle[0, 0])
+    with pytest.raises(ValueError, match="discount='time' needs lost_time_after_green"):
+        make("time")
+    with pytest.raises(ValueError, match=r"discount='seconds'; valid: \['cycle', 'time'\]"):
+        make("seconds")

@@ -50,6 +50,19 @@ i's first green; for the others it holds their remaining schedule), each mean ta
 valid (row, agent) pairs. ``actor_rows="original"`` keeps the actor terms to the recorded
 cycle-start rows (``augment_k`` = 0): the augmented rows then teach the critics only.
 
+``discount="time"`` counts each cycle for the seconds it lasts (a semi-MDP over cycles of
+different lengths) instead of as one step::
+
+    y_i = w_i r_i / scale + gamma ** w_i * (1 - done) * Q'_i(s', mu'(s')),   w_i = C_i(a) / C_b,i
+
+with ``C_i(a)`` intersection i's executed cycle (its greens plus its lost time) and ``C_b,i`` its
+base plan's cycle. ``r_i`` is a mean waiting *rate* per sampling step (the env's reward), so
+with ``"cycle"`` (one gamma and one rate per cycle, the paper's form) a short cycle weighs as
+much as a long one and the episode's end comes after more of them: summed over a horizon, the
+same traffic costs more on a shorter cycle, and critics learnt on data with varied cycles prefer
+the longer ones for that alone. With ``"time"`` the target is the discounted time integral of
+the waiting rate, whichever cycle it is cut into (the two agree where ``C_i(a) = C_b,i``).
+
 ``actor_others="policy"`` replaces the others' data actions in the actor's objective by their
 actors' own (the centralised policy gradient of FACMAC, Peng et al. 2021)::
 
@@ -101,6 +114,7 @@ class OfflineMADDPGLoss(LossModule):
     TV_WEIGHTS = ("base", "paper", "action")
     ACTOR_ROWS = ("all", "original")
     ACTOR_OTHERS = ("data", "policy")
+    DISCOUNTS = ("cycle", "time")
     actor_network: TensorDictModule
     actor_network_params: TensorDictParams
     target_actor_network_params: TensorDictParams
@@ -116,8 +130,15 @@ class OfflineMADDPGLoss(LossModule):
                  mean_deviation_weight: float = 0.0, tv_weights: str | None = None,
                  base_cycle_s: torch.Tensor | None = None, qbar_at_phase_starts: bool = False,
                  deviation_penalty: float = 0.0, bc_weight: float = 0.0,
-                 actor_rows: str = "all", actor_others: str = "data"):
+                 actor_rows: str = "all", actor_others: str = "data",
+                 discount: str = "cycle"):
         super().__init__()
+        if discount not in self.DISCOUNTS:
+            raise ValueError(f"discount={discount!r}; valid: {list(self.DISCOUNTS)}")
+        if discount == "time" and (lost_time_after_green is None or base_cycle_s is None):
+            raise ValueError("discount='time' needs lost_time_after_green [N, P] and "
+                             "base_cycle_s [N] (seconds): each cycle's length from its greens")
+        self.discount = discount
         if actor_rows not in self.ACTOR_ROWS:
             raise ValueError(f"actor_rows={actor_rows!r}; valid: {list(self.ACTOR_ROWS)}")
         if actor_others not in self.ACTOR_OTHERS:
@@ -158,6 +179,11 @@ class OfflineMADDPGLoss(LossModule):
         self.gamma = float(gamma)
         self.reward_scale = float(reward_scale)
         self.truncated_values = truncated_values
+        if discount == "time":  # not in the state dict: the trainer passes them from the plan
+            self.register_buffer("time_lost_after", torch.as_tensor(
+                lost_time_after_green, dtype=torch.float32), persistent=False)
+            self.register_buffer("time_base_cycle_s", torch.as_tensor(
+                base_cycle_s, dtype=torch.float32).reshape(-1), persistent=False)
         if truncated_values is not None:
             if lost_time_after_green is None:
                 raise ValueError("truncated values need lost_time_after_green [N, P] (seconds)")
@@ -240,13 +266,24 @@ class OfflineMADDPGLoss(LossModule):
             qbar = self.truncated_values(o, a, agent, phase)                  # [B, N, P]
         return (w * qbar).sum(-1) * self.reward_scale
 
+    def cycle_fraction(self, td: TensorDictBase) -> torch.Tensor:
+        """``w`` [B, N]: each intersection's executed cycle (its data greens plus its lost time)
+        over its base plan's cycle (``discount="time"``)."""
+        act = td.get(self.tensor_keys.action)
+        cycle = ((act + self.time_lost_after) * (act > 0)).sum(-1)
+        return cycle / self.time_base_cycle_s
+
     def targets(self, td: TensorDictBase) -> torch.Tensor:
         """TD targets y [B, N] (no gradient)."""
         with torch.no_grad():
             nxt = td.get(self.tensor_keys.next_observation)
             q_next = self.q_values(nxt, self.actions(nxt, target=True), target=True)
             done = td.get(self.tensor_keys.done).float().reshape(-1, 1)
-            return self.cycle_reward(td) / self.reward_scale + self.gamma * (1 - done) * q_next
+            r = self.cycle_reward(td) / self.reward_scale
+            if self.discount == "time":
+                w = self.cycle_fraction(td)
+                return w * r + torch.pow(self.gamma, w) * (1 - done) * q_next
+            return r + self.gamma * (1 - done) * q_next
 
     def row_masks(self, td: TensorDictBase) -> tuple[torch.Tensor | None, torch.Tensor | None]:
         """(critic mask, actor mask), each [B, N] float or None (every row, every agent): the

@@ -65,6 +65,7 @@ CRITIC_ACTIONS = ("max_green", "deviation", "standardize")
 BA_MODES = BatchAugmentation.MODES
 ACTOR_ROWS = OfflineMADDPGLoss.ACTOR_ROWS
 ACTOR_OTHERS = OfflineMADDPGLoss.ACTOR_OTHERS
+DISCOUNTS = OfflineMADDPGLoss.DISCOUNTS
 # what a checkpoint written before a field existed was trained with, where that is not the
 # field's default (resuming it keeps its behaviour): with tv, and always
 LEGACY_CONFIG = {"tv_states": "cycle_start"}
@@ -123,7 +124,12 @@ class OfflineConfig:
     """critics per agent (K): each member is regressed on the same targets, the targets and the
     actor use their minimum (clipped double Q, SAC-N's pessimism); 1: one critic, the paper's"""
     gamma: float = 0.9
-    """discount factor per cycle"""
+    """discount factor per cycle (with discount='time': per base-plan cycle of time)"""
+    discount: str = field(default="cycle", metadata={"choices": DISCOUNTS})
+    """'cycle': gamma and the reward (a waiting rate) once per cycle, the paper's; 'time': each
+    cycle weighted by its length over the base plan's cycle, w = C(a) / C_b, the reward times w
+    and gamma ** w (a semi-MDP: the discounted time integral of waiting, whatever the cycle
+    length; docs/offline.md)"""
     lr_actor: float = 1e-4
     """Adam learning rate of the actors"""
     lr_critic: float = 1e-3
@@ -191,7 +197,8 @@ class OfflineConfig:
         for name, valid in (("src_fit", SRC_FITS), ("tv_states", TV_STATES),
                             ("tv_weights", TV_WEIGHTS), ("bounded_projection", PROJECTIONS),
                             ("critic_action", CRITIC_ACTIONS), ("ba_mode", BA_MODES),
-                            ("actor_rows", ACTOR_ROWS), ("actor_others", ACTOR_OTHERS)):
+                            ("actor_rows", ACTOR_ROWS), ("actor_others", ACTOR_OTHERS),
+                            ("discount", DISCOUNTS)):
             if getattr(self, name) not in valid:
                 raise ValueError(f"{name}={getattr(self, name)!r}; valid: {list(valid)}")
         for name in ("plan_step_s", "cycle_step_s"):
@@ -429,7 +436,8 @@ class OfflineTrainer:
                                       deviation_penalty=(cfg.deviation_penalty
                                                          if bounded else 0.0),
                                       bc_weight=cfg.bc_weight, actor_rows=cfg.actor_rows,
-                                      actor_others=cfg.actor_others)
+                                      actor_others=cfg.actor_others,
+                                      discount=cfg.discount)
         self.loss.set_keys(reward=self.reward_key)
         self.updater = SoftUpdate(self.loss, tau=cfg.tau)
         actor_params = dict(self.loss.actor_network_params.items(True, True))
