@@ -164,7 +164,8 @@ def test_validation_seeds_must_not_overlap_the_reported_seeds():
                                         ("explore_noise_s", float("nan")),
                                         ("explore_cycle_shift_s", -4.0),
                                         ("cycle_step_s", float("inf")),
-                                        ("explore_episodes", -3), ("explore_episodes", 2.5)])
+                                        ("explore_episodes", -3), ("explore_episodes", 2.5),
+                                        ("discount", "seconds")])
 def test_bad_exploration_settings_are_refused_before_any_stage_runs(field_, bad, tmp_path):
     from tsc_algos.pipeline import PipelineConfig, run_pipeline
 

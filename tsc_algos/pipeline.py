@@ -36,6 +36,7 @@ from tsc_algos.maddpg.policy import load_policy, mean_plan
 from tsc_algos.maddpg.trainer import (
     CRITIC_ACTIONS,
     CURVE_METRICS,
+    DISCOUNTS,
     PROJECTIONS,
     OfflineConfig,
     OfflineTrainer,
@@ -116,6 +117,10 @@ class PipelineConfig:
     lr_plan_step: float = 0.003
     """Adam learning rate of the cycle step's parameter, tanh units (tsc train-offline's
     default is 0.001; 0.003 was the better of the two on the validation seeds)"""
+    discount: str = field(default=OfflineConfig.discount,
+                          metadata={"choices": DISCOUNTS})
+    """stage 2's discount: 'cycle' (the paper's, one gamma per cycle) or 'time' (each cycle for
+    its seconds, docs/offline.md "Counting a cycle for its seconds")"""
     seed: int = NESConfig.seed
     """seed of both stages"""
     eval_seeds: tuple[int, ...] = HELDOUT_SEEDS
@@ -139,6 +144,8 @@ class PipelineConfig:
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name}={v!r}; expected a finite number >= 0 (seconds, or the "
                                  "learning rate; 0: none)")
+        if self.discount not in DISCOUNTS:  # refused now, not after NES
+            raise ValueError(f"discount={self.discount!r}; valid: {list(DISCOUNTS)}")
         if int(self.explore_episodes) != self.explore_episodes or self.explore_episodes < 0:
             raise ValueError(f"explore_episodes={self.explore_episodes!r}; expected an integer "
                              ">= 0 (0: the NES queries only)")
@@ -191,7 +198,7 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
                                 critic_action=cfg.critic_action,
                                 critic_ensemble=cfg.critic_ensemble,
                                 cycle_step_s=cfg.cycle_step_s,
-                                lr_plan_step=cfg.lr_plan_step,
+                                lr_plan_step=cfg.lr_plan_step, discount=cfg.discount,
                                 torch_threads=cfg.torch_threads)
     trainer = OfflineTrainer(data_dir, nes_plan, offline_cfg, out / "marl",
                              evaluate_fn=process_evaluator(str(scenario), workers or 2))
