@@ -62,10 +62,10 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
              for c in OfflineDataset.open(out / "explore").chunk_ids()]
     assert [i["shift_s"] for i in infos] == [8.0, 8.0]
     assert [i["cycle_shift_s"] for i in infos] == [10.0, 10.0]
-    # the shipped controller runs the shared cycle it learned (whole seconds, within 15 s)
+    # the shipped controller runs the shared cycle it learned (whole seconds, within 8 s)
     nes_cycle = SignalPlan.load(out / "nes" / "plan.json").shared_cycle_s
     chosen_cycle = load_policy(out / "marl" / "chosen.pt").base_plan.shared_cycle_s
-    assert abs(chosen_cycle - nes_cycle) <= 15
+    assert abs(chosen_cycle - nes_cycle) <= 8
     assert f"runs a {chosen_cycle} s shared cycle (the NES plan's: {nes_cycle} s" in report
     curve = json.loads((out / "marl" / "curve.json").read_text())
     assert [r["iteration"] for r in curve] == [2, 4]
@@ -94,7 +94,7 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
     # with the pipeline's defaults: the exact projection, delta 15 s
     assert policy.actors.projection == "exact" and policy.actors.delta_s == 15.0
     assert ("delta 15 s (exact projection, critic on deviation, 2 critic(s) per agent, "
-            "shared-cycle step up to 15 s)"
+            "shared-cycle step up to 8 s, time discount)"
             in report)
     # the fixed plan the chosen controller amounts to, over the training data's states
     transitions, _ = OfflineDataset.open(out / "data").load()

@@ -110,17 +110,18 @@ class PipelineConfig:
     """standard deviation of a change of the shared cycle drawn once per exploration episode
     (each episode on its own cycle), seconds; 0: every episode on the NES plan's cycle. The data
     cycle_step_s learns from (docs/offline.md, "Moving the shared cycle")"""
-    cycle_step_s: float = 15.0
+    cycle_step_s: float = 8.0
     """bound (s) of stage 2's learned change of the shared cycle, one for all intersections
-    (0: the NES plan's cycle; tsc train-offline's default is 0; docs/offline.md, "Moving the
-    shared cycle")"""
+    (0: the NES plan's cycle; tsc train-offline's default is 0; 8 s with discount 'time' is the
+    best measured on the validation seeds, docs/offline.md, "Counting a cycle for its
+    seconds")"""
     lr_plan_step: float = 0.003
     """Adam learning rate of the cycle step's parameter, tanh units (tsc train-offline's
     default is 0.001; 0.003 was the better of the two on the validation seeds)"""
-    discount: str = field(default=OfflineConfig.discount,
-                          metadata={"choices": DISCOUNTS})
-    """stage 2's discount: 'cycle' (the paper's, one gamma per cycle) or 'time' (each cycle for
-    its seconds, docs/offline.md "Counting a cycle for its seconds")"""
+    discount: str = field(default="time", metadata={"choices": DISCOUNTS})
+    """stage 2's discount: 'time' (each cycle for its seconds, the best measured with the cycle
+    step; docs/offline.md "Counting a cycle for its seconds") or 'cycle' (the paper's, one gamma
+    per cycle; tsc train-offline's default)"""
     seed: int = NESConfig.seed
     """seed of both stages"""
     eval_seeds: tuple[int, ...] = HELDOUT_SEEDS
@@ -229,7 +230,7 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
              f"{list(components)}, delta {cfg.delta_s:g} s ({cfg.bounded_projection} projection, "
              f"critic on {cfg.critic_action}, {cfg.critic_ensemble} critic(s) per agent"
              + (f", shared-cycle step up to {cfg.cycle_step_s:g} s" if cfg.cycle_step_s else "")
-             + "), "
+             + f", {cfg.discount} discount), "
              f"{iterations} iterations, dataset = the NES queries"
              + (f" and {cfg.explore_episodes} exploration episodes ({_exploration(cfg)})."
                 if cfg.explore_episodes else " only."),

@@ -1,52 +1,52 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Signal programs written by tsc. Load with: sumo -a FILE -->
 <additional>
-    <tlLogic id="J1" programID="tsc" type="static" offset="95">
+    <tlLogic id="J1" programID="tsc" type="static" offset="59">
         <phase duration="10" state="rrrrrrGrrrrrrG"/> <!-- green 1 -->
         <phase duration="3" state="rrrrrryrrrrrrG"/>
         <phase duration="10" state="rrrrrrrrrrGGGG"/> <!-- green 2 -->
         <phase duration="3" state="rrrrrrrrrrGGGy"/>
-        <phase duration="43" state="rrrGGGrrrrGGGr"/> <!-- green 3 -->
+        <phase duration="42" state="rrrGGGrrrrGGGr"/> <!-- green 3 -->
         <phase duration="4" state="rrryyyrrrryyyr"/>
         <phase duration="2" state="rrrrrrrrrrrrrr"/>
-        <phase duration="20" state="GGrrrrrGGrrrrr"/> <!-- green 4 -->
+        <phase duration="19" state="GGrrrrrGGrrrrr"/> <!-- green 4 -->
         <phase duration="3" state="yyrrrrryyrrrrr"/>
         <phase duration="2" state="rrrrrrrrrrrrrr"/>
         <phase duration="10" state="rrGrrrrrrGrrrr"/> <!-- green 5 -->
         <phase duration="3" state="rryrrrrrryrrrr"/>
         <phase duration="2" state="rrrrrrrrrrrrrr"/>
     </tlLogic>
-    <tlLogic id="J2" programID="tsc" type="static" offset="95">
-        <phase duration="66" state="rrrrGGGgrrrrGGGg"/> <!-- green 1 -->
+    <tlLogic id="J2" programID="tsc" type="static" offset="59">
+        <phase duration="65" state="rrrrGGGgrrrrGGGg"/> <!-- green 1 -->
         <phase duration="4" state="rrrryyygrrrryyyg"/>
         <phase duration="13" state="rrrrrrrGrrrrrrrG"/> <!-- green 2 -->
         <phase duration="3" state="rrrrrrryrrrrrrry"/>
         <phase duration="2" state="rrrrrrrrrrrrrrrr"/>
-        <phase duration="22" state="GGGgrrrrGGGgrrrr"/> <!-- green 3 -->
+        <phase duration="21" state="GGGgrrrrGGGgrrrr"/> <!-- green 3 -->
         <phase duration="3" state="yyyyrrrryyyyrrrr"/>
         <phase duration="2" state="rrrrrrrrrrrrrrrr"/>
     </tlLogic>
-    <tlLogic id="J3" programID="tsc" type="static" offset="95">
-        <phase duration="68" state="rrrGGGgrrrGGGg"/> <!-- green 1 -->
+    <tlLogic id="J3" programID="tsc" type="static" offset="59">
+        <phase duration="67" state="rrrGGGgrrrGGGg"/> <!-- green 1 -->
         <phase duration="4" state="rrryyyyrrryyyy"/>
         <phase duration="2" state="rrrrrrrrrrrrrr"/>
-        <phase duration="36" state="GGgrrrrGGgrrrr"/> <!-- green 2 -->
+        <phase duration="35" state="GGgrrrrGGgrrrr"/> <!-- green 2 -->
         <phase duration="3" state="yyyrrrryyyrrrr"/>
         <phase duration="2" state="rrrrrrrrrrrrrr"/>
     </tlLogic>
-    <tlLogic id="J4" programID="tsc" type="static" offset="95">
-        <phase duration="83" state="rrrGGGgrrrGGGg"/> <!-- green 1 -->
-        <phase duration="4" state="rrryyyyrrryyyy"/>
-        <phase duration="2" state="rrrrrrrrrrrrrr"/>
-        <phase duration="21" state="GGgrrrrGGgrrrr"/> <!-- green 2 -->
-        <phase duration="3" state="yyyrrrryyyrrrr"/>
-        <phase duration="2" state="rrrrrrrrrrrrrr"/>
-    </tlLogic>
-    <tlLogic id="J5" programID="tsc" type="static" offset="95">
+    <tlLogic id="J4" programID="tsc" type="static" offset="59">
         <phase duration="82" state="rrrGGGgrrrGGGg"/> <!-- green 1 -->
         <phase duration="4" state="rrryyyyrrryyyy"/>
         <phase duration="2" state="rrrrrrrrrrrrrr"/>
-        <phase duration="22" state="GGgrrrrGGgrrrr"/> <!-- green 2 -->
+        <phase duration="20" state="GGgrrrrGGgrrrr"/> <!-- green 2 -->
+        <phase duration="3" state="yyyrrrryyyrrrr"/>
+        <phase duration="2" state="rrrrrrrrrrrrrr"/>
+    </tlLogic>
+    <tlLogic id="J5" programID="tsc" type="static" offset="59">
+        <phase duration="81" state="rrrGGGgrrrGGGg"/> <!-- green 1 -->
+        <phase duration="4" state="rrryyyyrrryyyy"/>
+        <phase duration="2" state="rrrrrrrrrrrrrr"/>
+        <phase duration="21" state="GGgrrrrGGgrrrr"/> <!-- green 2 -->
         <phase duration="3" state="yyyrrrryyyrrrr"/>
         <phase duration="2" state="rrrrrrrrrrrrrr"/>
     </tlLogic>
