@@ -12,8 +12,10 @@
    and the best one is shipped as ``marl/chosen.pt``: the held-out seeds only ever see the one
    controller chosen without them (``--validation-seeds``). The defaults are the best
    variant measured on arterial5's validation seeds (docs/offline.md, "Wide exploration and a
-   wider bound" and "A critic ensemble"): exact zero-sum projection, the critic on deviation /
-   delta, two critics per agent (their minimum), delta 15 s;
+   wider bound", "A critic ensemble" and "Counting a cycle for its seconds"): exact zero-sum
+   projection, the critic on deviation / delta, two critics per agent (their minimum), delta
+   15 s, a learned shared-cycle step of up to 8 s, each cycle counted for its seconds in the
+   critics' discount;
    ``marl/mean_plan.json`` is the fixed-time plan that controller amounts to (its mean greens
    over the training data's states, :func:`tsc_algos.maddpg.mean_plan`);
 3. ``bench/``: current plan, NES plan, the chosen controller, its mean plan, and baselines on
