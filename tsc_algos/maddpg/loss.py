@@ -86,6 +86,12 @@ from torchrl.objectives import LossModule
 from tsc_algos.maddpg.modules import Actors, CentralCritics, TruncatedValueNet
 
 
+def _phase_seconds(greens: torch.Tensor, lost_after: torch.Tensor) -> torch.Tensor:
+    """Each phase's seconds [..., N, P]: its green plus the lost time after it (0 for padded
+    greens); summed over P, each intersection's executed cycle."""
+    return (greens + lost_after) * (greens > 0)
+
+
 class OfflineMADDPGLoss(LossModule):
     """MADDPG from a fixed dataset (no environment interaction)."""
 
@@ -233,7 +239,7 @@ class OfflineMADDPGLoss(LossModule):
             return self.phase_weights.expand(B, N, P)
         # each intersection's own cycle C_j(a) = its greens + lost time (the recorded
         # ("cycle_s",) is one intersection's: on maps with mixed cycles the others' differ)
-        parts = (act + self.lost_after) * (act > 0)
+        parts = _phase_seconds(act, self.lost_after)
         cycle = parts.sum(-1, keepdim=True)                                   # [B, N, 1]
         if self.tv_weights == "paper":
             return self.phase_weights * self.base_cycle_s.reshape(N, 1) / cycle
@@ -270,8 +276,7 @@ class OfflineMADDPGLoss(LossModule):
         """``w`` [B, N]: each intersection's executed cycle (its data greens plus its lost time)
         over its base plan's cycle (``discount="time"``)."""
         act = td.get(self.tensor_keys.action)
-        cycle = ((act + self.time_lost_after) * (act > 0)).sum(-1)
-        return cycle / self.time_base_cycle_s
+        return _phase_seconds(act, self.time_lost_after).sum(-1) / self.time_base_cycle_s
 
     def targets(self, td: TensorDictBase) -> torch.Tensor:
         """TD targets y [B, N] (no gradient)."""
