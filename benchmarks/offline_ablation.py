@@ -93,7 +93,9 @@ def _train_and_evaluate(dataset: str, base_plan: str, run_dir: str, overrides: d
     path = out / "evals.json"
     evals = json.loads(path.read_text()) if path.exists() else {}
     seeds_key = ",".join(str(s) for s in eval_seeds)
-    its = range(eval_every, iterations + 1, eval_every)
+    # the checkpoints the run wrote (an extended run may have changed its interval on the way)
+    its = [c["iteration"] for c in json.loads(curve_path.read_text())
+           if c["iteration"] <= iterations]
     for it in its:
         key = f"{it}|{seeds_key}"  # mean over the seeds (one seed: that seed's own key)
         if key not in evals:
