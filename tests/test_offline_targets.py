@@ -280,3 +280,12 @@ def test_time_discount_counts_each_cycle_for_the_seconds_it_lasts():
         make("time")
     with pytest.raises(ValueError, match=r"discount='seconds'; valid: \['cycle', 'time'\]"):
         make("seconds")
+
+
+@pytest.mark.parametrize("bad", [0.0, -0.5, 1.2, float("nan"), "0.9"])
+def test_a_discount_factor_outside_0_1_is_refused(bad):
+    from tsc_algos.maddpg import OfflineConfig
+
+    with pytest.raises(ValueError, match=r"gamma=.*expected a discount factor in \(0, 1\]"):
+        OfflineConfig(gamma=bad)
+    assert OfflineConfig(gamma=1.0).gamma == 1.0

@@ -94,7 +94,7 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
     # with the pipeline's defaults: the exact projection, delta 15 s
     assert policy.actors.projection == "exact" and policy.actors.delta_s == 15.0
     assert ("delta 15 s (exact projection, critic on deviation, 2 critic(s) per agent, "
-            "shared-cycle step up to 8 s, time discount)"
+            "shared-cycle step up to 8 s, time discount, gamma 0.8)"
             in report)
     # the fixed plan the chosen controller amounts to, over the training data's states
     transitions, _ = OfflineDataset.open(out / "data").load()
@@ -165,7 +165,8 @@ def test_validation_seeds_must_not_overlap_the_reported_seeds():
                                         ("explore_cycle_shift_s", -4.0),
                                         ("cycle_step_s", float("inf")),
                                         ("explore_episodes", -3), ("explore_episodes", 2.5),
-                                        ("discount", "seconds")])
+                                        ("discount", "seconds"), ("gamma", 0.0),
+                                        ("gamma", 1.5)])
 def test_bad_exploration_settings_are_refused_before_any_stage_runs(field_, bad, tmp_path):
     from tsc_algos.pipeline import PipelineConfig, run_pipeline
 

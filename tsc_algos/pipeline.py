@@ -12,10 +12,10 @@
    and the best one is shipped as ``marl/chosen.pt``: the held-out seeds only ever see the one
    controller chosen without them (``--validation-seeds``). The defaults are the best
    variant measured on arterial5's validation seeds (docs/offline.md, "Wide exploration and a
-   wider bound", "A critic ensemble" and "Counting a cycle for its seconds"): exact zero-sum
-   projection, the critic on deviation / delta, two critics per agent (their minimum), delta
-   15 s, a learned shared-cycle step of up to 8 s, each cycle counted for its seconds in the
-   critics' discount;
+   wider bound", "A critic ensemble", "Counting a cycle for its seconds" and "A shorter
+   horizon and longer training"): exact zero-sum projection, the critic on deviation / delta,
+   two critics per agent (their minimum), delta 15 s, a learned shared-cycle step of up to
+   8 s, each cycle counted for its seconds in the critics' discount, gamma 0.8, 6000 updates;
    ``marl/mean_plan.json`` is the fixed-time plan that controller amounts to (its mean greens
    over the training data's states, :func:`tsc_algos.maddpg.mean_plan`);
 3. ``bench/``: current plan, NES plan, the chosen controller, its mean plan, and baselines on
@@ -73,8 +73,10 @@ class PipelineConfig:
     """metric stage 1 minimizes (tsc nes --fitness; RESCO maps such as cologne8: delay_s)"""
     budget: int = NESConfig.budget
     """NES simulator queries (stage 1)"""
-    iterations: int = 3000
-    """offline gradient steps (stage 2; tsc train-offline's default is 5000)"""
+    iterations: int = 6000
+    """offline gradient steps (stage 2; tsc train-offline's default is 5000). With gamma 0.8
+    the validation seeds still gain from 3000 to 6000 updates (docs/offline.md, "A shorter
+    horizon and longer training"); the checkpoint shipped is chosen on them"""
     eval_every: int = OfflineConfig.eval_every
     """offline gradient steps between evaluated checkpoints"""
     components: tuple[str, ...] = ("bounded", "ba", "src")
@@ -124,6 +126,10 @@ class PipelineConfig:
     """stage 2's discount: 'time' (each cycle for its seconds, the best measured with the cycle
     step; docs/offline.md "Counting a cycle for its seconds") or 'cycle' (the paper's, one gamma
     per cycle; tsc train-offline's default)"""
+    gamma: float = 0.8
+    """stage 2's discount factor per base-plan cycle (tsc train-offline's default is 0.9;
+    0.8 learns the controller in fewer updates on arterial5's validation seeds, docs/offline.md,
+    "A shorter horizon and longer training")"""
     seed: int = NESConfig.seed
     """seed of both stages"""
     eval_seeds: tuple[int, ...] = HELDOUT_SEEDS
@@ -147,6 +153,8 @@ class PipelineConfig:
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name}={v!r}; expected a finite number >= 0 (seconds, or the "
                                  "learning rate; 0: none)")
+        if not (isinstance(self.gamma, (int, float)) and 0 < self.gamma <= 1):
+            raise ValueError(f"gamma={self.gamma!r}; expected a discount factor in (0, 1]")
         if self.discount not in DISCOUNTS:  # refused now, not after NES
             raise ValueError(f"discount={self.discount!r}; valid: {list(DISCOUNTS)}")
         if int(self.explore_episodes) != self.explore_episodes or self.explore_episodes < 0:
@@ -202,6 +210,7 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
                                 critic_ensemble=cfg.critic_ensemble,
                                 cycle_step_s=cfg.cycle_step_s,
                                 lr_plan_step=cfg.lr_plan_step, discount=cfg.discount,
+                                gamma=cfg.gamma,
                                 torch_threads=cfg.torch_threads)
     trainer = OfflineTrainer(data_dir, nes_plan, offline_cfg, out / "marl",
                              evaluate_fn=process_evaluator(str(scenario), workers or 2))
@@ -232,7 +241,7 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
              f"{list(components)}, delta {cfg.delta_s:g} s ({cfg.bounded_projection} projection, "
              f"critic on {cfg.critic_action}, {cfg.critic_ensemble} critic(s) per agent"
              + (f", shared-cycle step up to {cfg.cycle_step_s:g} s" if cfg.cycle_step_s else "")
-             + f", {cfg.discount} discount), "
+             + f", {cfg.discount} discount, gamma {cfg.gamma:g}), "
              f"{iterations} iterations, dataset = the NES queries"
              + (f" and {cfg.explore_episodes} exploration episodes ({_exploration(cfg)})."
                 if cfg.explore_episodes else " only."),
