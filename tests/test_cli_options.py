@@ -50,8 +50,10 @@ def test_every_field_has_an_option_with_its_docstring(command):
 
 
 def test_per_command_defaults_that_differ_on_purpose():
-    """tsc pipeline trains fewer iterations with three components; train-offline all four."""
-    assert PipelineConfig().iterations == 3000 and OfflineConfig().iterations == 5000
+    """tsc pipeline trains longer with three components and gamma 0.8 (the best measured on
+    arterial5's validation seeds); train-offline keeps the paper's four and gamma 0.9."""
+    assert PipelineConfig().iterations == 6000 and OfflineConfig().iterations == 5000
+    assert PipelineConfig().gamma == 0.8 and OfflineConfig().gamma == 0.9
     assert PipelineConfig().components == ("bounded", "ba", "src")
     assert OfflineConfig().components == ("bounded", "ba", "src", "tv")
     assert PipelineConfig().budget == NESConfig().budget == 600
