@@ -153,10 +153,6 @@ class PipelineConfig:
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name}={v!r}; expected a finite number >= 0 (seconds, or the "
                                  "learning rate; 0: none)")
-        if not (isinstance(self.gamma, (int, float)) and 0 < self.gamma <= 1):
-            raise ValueError(f"gamma={self.gamma!r}; expected a discount factor in (0, 1]")
-        if self.discount not in DISCOUNTS:  # refused now, not after NES
-            raise ValueError(f"discount={self.discount!r}; valid: {list(DISCOUNTS)}")
         if int(self.explore_episodes) != self.explore_episodes or self.explore_episodes < 0:
             raise ValueError(f"explore_episodes={self.explore_episodes!r}; expected an integer "
                              ">= 0 (0: the NES queries only)")
@@ -168,6 +164,20 @@ class PipelineConfig:
             raise ValueError(f"validation_seeds {list(self.validation_seeds)} share {shared} "
                              f"with eval_seeds {list(self.eval_seeds)}: the checkpoint would be "
                              "chosen on the seeds it is reported on")
+        self.offline_config()  # stage 2's settings refused now (OfflineConfig's checks)
+
+    def offline_config(self, scenario: str = OfflineConfig.scenario) -> OfflineConfig:
+        """Stage 2's :class:`OfflineConfig`: the pipeline's settings, the rest its defaults."""
+        return OfflineConfig(components=tuple(self.components), iterations=self.iterations,
+                             eval_every=self.eval_every, seed=self.seed,
+                             eval_seeds=self.validation_seeds, scenario=str(scenario),
+                             mean_deviation_weight=self.mean_deviation_weight,
+                             delta_s=self.delta_s, bounded_projection=self.bounded_projection,
+                             critic_action=self.critic_action,
+                             critic_ensemble=self.critic_ensemble,
+                             cycle_step_s=self.cycle_step_s, lr_plan_step=self.lr_plan_step,
+                             discount=self.discount, gamma=self.gamma,
+                             torch_threads=self.torch_threads)
 
 
 def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | None = None, *,
@@ -176,9 +186,8 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
     """Run (or resume) the pipeline into ``out_dir``; ``settings`` are :class:`PipelineConfig`
     fields that override ``config`` (default: ``PipelineConfig()``)."""
     cfg = dataclasses.replace(config or PipelineConfig(), **settings)
-    budget, iterations, eval_every = cfg.budget, cfg.iterations, cfg.eval_every
+    budget, iterations, baselines = cfg.budget, cfg.iterations, cfg.baselines
     components, seed, eval_seeds = cfg.components, cfg.seed, cfg.eval_seeds
-    baselines, mean_deviation_weight = cfg.baselines, cfg.mean_deviation_weight
     say = progress or (lambda msg: None)
     out = Path(out_dir)
     sc = get_scenario(scenario)
@@ -200,18 +209,7 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
         OfflineDataset.merge(data_dir, [OfflineDataset.open(out / "nes" / "dataset"), extra])
 
     say(f"stage 2: offline MADDPG ({','.join(components) or 'plain'}), {iterations} iterations")
-    offline_cfg = OfflineConfig(components=tuple(components), iterations=iterations,
-                                eval_every=eval_every, seed=seed,
-                                eval_seeds=cfg.validation_seeds,
-                                scenario=str(scenario),
-                                mean_deviation_weight=mean_deviation_weight,
-                                delta_s=cfg.delta_s, bounded_projection=cfg.bounded_projection,
-                                critic_action=cfg.critic_action,
-                                critic_ensemble=cfg.critic_ensemble,
-                                cycle_step_s=cfg.cycle_step_s,
-                                lr_plan_step=cfg.lr_plan_step, discount=cfg.discount,
-                                gamma=cfg.gamma,
-                                torch_threads=cfg.torch_threads)
+    offline_cfg = cfg.offline_config(scenario)
     trainer = OfflineTrainer(data_dir, nes_plan, offline_cfg, out / "marl",
                              evaluate_fn=process_evaluator(str(scenario), workers or 2))
     curve = trainer.train(progress=lambda it, logs: None)
