@@ -8,12 +8,14 @@ A diagnostic for docs/offline.md ("Averaging the checkpoints"): the validation w
 run moves by 0.3-0.5 s from checkpoint to checkpoint while the held-out curve is flat, so a
 uniform average of the plateau's actor weights (Izmailov et al. 2018) might ship a steadier
 controller than one noisy point. Every floating-point entry of the checkpoints' actor state
-(network weights, the learned shared-cycle change) is averaged uniformly; the rest (observation
-normalizer statistics, base greens: the same in every checkpoint of a run) is taken from the
-last. The result is written with :func:`tsc_algos.maddpg.policy.export_policy` around the run's
-own base plan (``--base-plan``, the plan it was trained around, not projected), so the cycle
-change is rounded and the plan projected as for any exported policy, and ``tsc bench
---controllers policy:OUT`` runs it. No simulator runs.
+is averaged uniformly: the network weights, the shared-cycle parameter (``cycle_shift``, the
+atanh of change / bound, so its average, not the changes' mean in seconds) and the observation
+normalizer and base greens (the same in every checkpoint of a run, so unchanged); the boolean
+observation mask is taken from the last. The result is written with
+:func:`tsc_algos.maddpg.policy.export_policy` around the run's own base plan (``--base-plan``,
+the plan it was trained around, not projected), so the cycle change is rounded and the plan
+projected as for any exported policy, and ``tsc bench --controllers policy:OUT`` runs it. No
+simulator runs.
 """
 
 from __future__ import annotations

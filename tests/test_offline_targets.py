@@ -282,7 +282,7 @@ def test_time_discount_counts_each_cycle_for_the_seconds_it_lasts():
         make("seconds")
 
 
-@pytest.mark.parametrize("bad", [0.0, -0.5, 1.2, float("nan"), "0.9"])
+@pytest.mark.parametrize("bad", [0.0, -0.5, 1.2, float("nan"), "0.9", True])
 def test_a_discount_factor_outside_0_1_is_refused(bad):
     from tsc_algos.maddpg import OfflineConfig
 

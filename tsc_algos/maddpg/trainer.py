@@ -208,7 +208,8 @@ class OfflineConfig:
                                  f"with bounded_projection='exact' (got components="
                                  f"{self.components}, bounded_projection="
                                  f"{self.bounded_projection!r})")
-        if not (isinstance(self.gamma, (int, float)) and 0 < self.gamma <= 1):
+        if not (isinstance(self.gamma, (int, float)) and not isinstance(self.gamma, bool)
+                and 0 < self.gamma <= 1):
             raise ValueError(f"gamma={self.gamma!r}; expected a discount factor in (0, 1]")
         if int(self.critic_ensemble) != self.critic_ensemble or self.critic_ensemble < 1:
             raise ValueError(f"critic_ensemble={self.critic_ensemble}; expected an integer >= 1")
