@@ -471,6 +471,41 @@ def test_critic_warmup_leaves_the_actors_unchanged(small_dataset, tmp_path):
                for a, b in zip(actor0, snapshot(trainer.loss.actor_network_params)))
 
 
+def test_actor_lr_decay_follows_a_half_cosine_then_freezes_the_actors(small_dataset, tmp_path):
+    root, sc = small_dataset
+    cfg = OfflineConfig(components=("bounded", "ba", "src"), iterations=5, eval_every=5,
+                        batch_size=8, critic_warmup=1, actor_lr_decay=2,
+                        bounded_projection="exact", cycle_step_s=4.0, lr_plan_step=0.01)
+    trainer = OfflineTrainer(root, sc.current_plan(), cfg, tmp_path / "m")
+    assert [trainer.actor_lr_factor(t) for t in (0, 1, 2, 7)] == pytest.approx([1, 0.5, 0, 0])
+
+    def snapshot(params):
+        return [p.detach().clone() for p in params.values(True, True)]
+
+    lrs = []
+    for _ in range(3):  # the warm-up, then actor updates 0 and 1 at factors 1 and 0.5
+        trainer.step()
+        lrs.append([g["lr"] for g in trainer.opt_actor.param_groups])
+    # both groups (the weights' and the cycle step's) at their own rate times the factor
+    assert lrs[1] == pytest.approx([1e-4, 0.01]) and lrs[2] == pytest.approx([5e-5, 0.005])
+    actor, critic = (snapshot(trainer.loss.actor_network_params),
+                     snapshot(trainer.loss.value_network_params))
+    trainer.step()  # actor update 2: the rates are 0, the actors (and the cycle) stay
+    for a, b in zip(actor, snapshot(trainer.loss.actor_network_params)):
+        torch.testing.assert_close(a, b, rtol=0, atol=0)
+    assert any(not torch.equal(a, b)
+               for a, b in zip(critic, snapshot(trainer.loss.value_network_params)))
+    # a run resumed from its checkpoint continues the same schedule
+    trainer.train()
+    again = OfflineTrainer(root, sc.current_plan(), dataclasses.replace(cfg, iterations=6),
+                           tmp_path / "m")
+    again.step()
+    assert [g["lr"] for g in again.opt_actor.param_groups] == [0.0, 0.0]
+    for bad in (-1, 2.5):
+        with pytest.raises(ValueError, match=r"actor_lr_decay"):
+            OfflineConfig(actor_lr_decay=bad)
+
+
 def test_trainer_feeds_qbar_the_phase_start_states(small_dataset, tmp_path):
     from tsc_algos.data import OfflineDataset
     from tsc_algos.data.transforms import (

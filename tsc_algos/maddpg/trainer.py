@@ -19,6 +19,7 @@ No simulator is started in the training process.
 from __future__ import annotations
 
 import json
+import math
 import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import MISSING, asdict, dataclass, field, fields
@@ -183,6 +184,10 @@ class OfflineConfig:
     term divided by the batch's mean |Q|; TD3+BC's alpha = 2.5 is beta = 0.4 (0: off)"""
     critic_warmup: int = 0
     """gradient steps of the critics (and Q-bar) alone before the actors start to learn (0: off)"""
+    actor_lr_decay: int = 0
+    """actor updates over which the actors' learning rates (the plan and cycle steps' included)
+    fall from their values to 0 along a half cosine, lr * (1 + cos(pi t / T)) / 2 after t actor
+    updates, after which the actors stay as they are and the critics go on (0: constant rates)"""
     mask_last_greens: bool = True
     """drop the observation's last greens from the networks' inputs (see last_greens_mask)"""
     torch_threads: int = 1
@@ -213,6 +218,9 @@ class OfflineConfig:
             raise ValueError(f"gamma={self.gamma!r}; expected a discount factor in (0, 1]")
         if int(self.critic_ensemble) != self.critic_ensemble or self.critic_ensemble < 1:
             raise ValueError(f"critic_ensemble={self.critic_ensemble}; expected an integer >= 1")
+        if int(self.actor_lr_decay) != self.actor_lr_decay or self.actor_lr_decay < 0:
+            raise ValueError(f"actor_lr_decay={self.actor_lr_decay!r}; expected an integer >= 0 "
+                             "(actor updates; 0: constant learning rates)")
         for name in ("deviation_penalty", "bc_weight", "critic_warmup", "src_near_s",
                      "plan_step_s", "lr_plan_step", "cycle_step_s"):
             if getattr(self, name) < 0:
@@ -451,6 +459,7 @@ class OfflineTrainer:
                            "lr": cfg.lr_plan_step})
         # foreach: one fused pass over all tensors (the per-tensor loop costs ~10 ms an update)
         self.opt_actor = torch.optim.Adam(groups, lr=cfg.lr_actor, foreach=True)
+        self._actor_lrs = [g["lr"] for g in self.opt_actor.param_groups]
         self.opt_critic = torch.optim.Adam(self.loss.value_network_params.values(True, True),
                                            lr=cfg.lr_critic, foreach=True)
         if self.tv_net is not None:
@@ -557,11 +566,27 @@ class OfflineTrainer:
         total.backward()
         self.opt_critic.step()
         if not warm:
+            self._set_actor_lrs(self.state.iteration - cfg.critic_warmup)
             self.opt_actor.step()
         self.updater.step()
         self.state.iteration += 1
         out.update({k: float(v.detach()) for k, v in losses.items() if k.startswith("loss_")})
         return out
+
+    def actor_lr_factor(self, t: int) -> float:
+        """The factor on the actors' learning rates at their update ``t`` (0-based):
+        ``actor_lr_decay``'s half cosine, 1 throughout when it is 0."""
+        T = self.config.actor_lr_decay
+        if T <= 0:
+            return 1.0
+        return 0.5 * (1.0 + math.cos(math.pi * min(t, T) / T))
+
+    def _set_actor_lrs(self, t: int) -> None:
+        # from the update count, not a scheduler's own counter: a resumed run continues the
+        # same schedule with nothing more in its checkpoint
+        f = self.actor_lr_factor(t)
+        for group, lr in zip(self.opt_actor.param_groups, self._actor_lrs):
+            group["lr"] = lr * f
 
     def train(self, progress: Callable[[int, dict], None] | None = None) -> list[dict]:
         cfg = self.config
