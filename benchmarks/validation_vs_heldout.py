@@ -10,7 +10,8 @@ policy counts when it has all three seeds of both sets. Nothing is simulated.
 Why: the issue's protocol chooses every setting on validation seeds 20000-20002 and reports on
 held-out 10000-10002. When the variants compared differ by less than the seeds' noise, the
 choice is made on noise; this shows at what spread of validation waiting the ranking carries
-over to the held-out seeds and where it stops (docs/offline.md, "Settling the actors").
+over to the held-out seeds and where it stops (docs/offline.md, "How well the validation seeds
+rank the controllers").
 
 How to run (repository root)::
 
@@ -35,14 +36,15 @@ from common import stamp, write_json
 from tsc_env.seeds import HELDOUT_SEEDS, VALIDATION_SEEDS
 
 
-def bench_means(patterns: list[str], seeds: tuple[int, ...]) -> dict[str, float]:
-    """Mean waiting over ``seeds`` of each controller in the ``tsc bench`` results matched
-    by ``patterns`` (controllers without every seed are left out)."""
+def bench_means(patterns: list[str], seeds: tuple[int, ...], scenario: str
+                ) -> dict[str, float]:
+    """Mean waiting over ``seeds`` of each controller on ``scenario`` in the ``tsc bench``
+    results matched by ``patterns`` (controllers without every seed are left out)."""
     per: dict[str, dict[int, float]] = defaultdict(dict)
     for pattern in patterns:
         for path in glob.glob(pattern, recursive=True):
             for e in json.loads(Path(path).read_text())["episodes"].values():
-                if e["seed"] in seeds:
+                if e["scenario"] == scenario and e["seed"] in seeds:
                     per[e["controller"]][e["seed"]] = e["waiting_time_s"]
     return {c: st.mean(v[s] for s in seeds) for c, v in per.items() if set(seeds) <= set(v)}
 
@@ -62,6 +64,8 @@ def ablation_means(patterns: list[str], seeds: tuple[int, ...]) -> dict[str, flo
 
 
 def _corr(a: np.ndarray, b: np.ndarray) -> dict[str, float]:
+    """Pearson's r of the means and of their ranks (Spearman's; ties, rare in float means,
+    ranked in order)."""
     def rank(x):
         return np.argsort(np.argsort(x))
     return {"pearson": float(np.corrcoef(a, b)[0, 1]),
@@ -75,13 +79,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--heldout", nargs="+", required=True, help="globs of tsc bench results.json")
     p.add_argument("--validation", nargs="*", default=[],
                    help="globs of tsc bench results.json on the validation seeds")
+    p.add_argument("--scenario", default="arterial5",
+                   help="the scenario of the bench episodes (offline_ablation.py's default)")
     p.add_argument("--below", type=float, nargs="*", default=[44.6, 45.0],
                    help="also the correlation among policies below these validation means (s)")
     p.add_argument("--json", default="benchmarks/results/offline_validation_vs_heldout.json")
     args = p.parse_args(argv)
     val = ablation_means(args.runs, VALIDATION_SEEDS)
-    val |= bench_means(args.validation, VALIDATION_SEEDS)
-    held = bench_means(args.heldout, HELDOUT_SEEDS)
+    val |= bench_means(args.validation, VALIDATION_SEEDS, args.scenario)
+    held = bench_means(args.heldout, HELDOUT_SEEDS, args.scenario)
     both = sorted((val[c], held[c], c) for c in held if c in val)
     if len(both) < 3:
         raise SystemExit(f"{len(both)} policies have both seed sets; need at least 3")

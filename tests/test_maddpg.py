@@ -495,12 +495,16 @@ def test_actor_lr_decay_follows_a_half_cosine_then_freezes_the_actors(small_data
         torch.testing.assert_close(a, b, rtol=0, atol=0)
     assert any(not torch.equal(a, b)
                for a, b in zip(critic, snapshot(trainer.loss.value_network_params)))
-    # a run resumed from its checkpoint continues the same schedule
-    trainer.train()
-    again = OfflineTrainer(root, sc.current_plan(), dataclasses.replace(cfg, iterations=6),
-                           tmp_path / "m")
-    again.step()
-    assert [g["lr"] for g in again.opt_actor.param_groups] == [0.0, 0.0]
+    # a run resumed mid-schedule continues it from the configured rates (its optimizer state
+    # holds the decayed ones: 0.85 of them after actor update 1 of 4)
+    mid = dataclasses.replace(cfg, actor_lr_decay=4, iterations=3, eval_every=3)
+    OfflineTrainer(root, sc.current_plan(), mid, tmp_path / "r").train()
+    again = OfflineTrainer(root, sc.current_plan(), dataclasses.replace(mid, iterations=4),
+                           tmp_path / "r")
+    assert [g["lr"] for g in again.opt_actor.param_groups] == pytest.approx(
+        [1e-4 * again.actor_lr_factor(1), 0.01 * again.actor_lr_factor(1)])
+    again.step()  # actor update 2: half the configured rates
+    assert [g["lr"] for g in again.opt_actor.param_groups] == pytest.approx([5e-5, 0.005])
     for bad in (-1, 2.5):
         with pytest.raises(ValueError, match=r"actor_lr_decay"):
             OfflineConfig(actor_lr_decay=bad)

@@ -21,8 +21,13 @@ _spec.loader.exec_module(vvh)
 
 
 def _bench(path: Path, rows: dict[str, dict[int, float]]) -> None:
-    eps = {f"{c}|{s}": {"controller": c, "seed": s, "waiting_time_s": w}
+    eps = {f"arterial5|{c}|{s}": {"scenario": "arterial5", "controller": c, "seed": s,
+                                  "waiting_time_s": w}
            for c, per in rows.items() for s, w in per.items()}
+    # the same controller on another map: not mixed in
+    eps |= {f"grid4x4|{c}|{s}": {"scenario": "grid4x4", "controller": c, "seed": s,
+                                "waiting_time_s": 99.0}
+            for c, per in rows.items() for s in per}
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps({"episodes": eps}))
 
