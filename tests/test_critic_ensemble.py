@@ -121,10 +121,12 @@ def test_actor_objective_is_the_minimum_over_members():
     torch.testing.assert_close(out["loss_actor"], -torch.stack(terms, -1).mean())
 
 
-@pytest.mark.parametrize("bad", [0, -1, 1.5])
+@pytest.mark.parametrize("bad", [0, -1, 1.5, True, "2"])
 def test_bad_ensemble_size_is_refused(bad):
     with pytest.raises(ValueError, match="critic_ensemble"):
         OfflineConfig(critic_ensemble=bad)
+    if isinstance(bad, (bool, str)):
+        return  # CentralCritics is the trainer's, given a checked count
     with pytest.raises(ValueError, match="ensemble"):
         CentralCritics(N, D, P, Normalizer(torch.zeros(N, D), torch.ones(N, D)), 120.0,
                        ensemble=bad)

@@ -505,7 +505,7 @@ def test_actor_lr_decay_follows_a_half_cosine_then_freezes_the_actors(small_data
         [1e-4 * again.actor_lr_factor(1), 0.01 * again.actor_lr_factor(1)])
     again.step()  # actor update 2: half the configured rates
     assert [g["lr"] for g in again.opt_actor.param_groups] == pytest.approx([5e-5, 0.005])
-    for bad in (-1, 2.5):
+    for bad in (-1, 2.5, True, "4"):
         with pytest.raises(ValueError, match=r"actor_lr_decay"):
             OfflineConfig(actor_lr_decay=bad)
 
