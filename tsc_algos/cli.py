@@ -10,6 +10,7 @@ on the base install; algorithm commands import their modules when they run.
     tsc bench --controllers current policy:runs/marl/policy.pt --faults outage:0.2 outage:0.5
     tsc data info runs/nes/dataset
     tsc train-offline --dataset runs/nes/dataset --base-plan runs/nes/plan.json --out runs/marl
+    tsc ensemble --out runs/ens.pt runs/marl-0/policy.pt runs/marl-1/policy.pt runs/marl-2/policy.pt
     tsc pipeline --scenario arterial5 --out runs/pipeline
     tsc timespace --scenario arterial5 --plan current --out fig.png [--json]
 """
@@ -250,6 +251,18 @@ def cmd_train_offline(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_ensemble(args: argparse.Namespace) -> int:
+    from tsc_algos.maddpg.policy import export_ensemble, load_policy
+
+    path = export_ensemble(args.members, args.out)
+    plan = load_policy(path).base_plan
+    cycle = f"on a {plan.shared_cycle_s:g}-s shared cycle" if plan.shared_cycle_s else \
+        "on the median member's plan"
+    console.print(f"ensemble of {len(args.members)} policies {cycle}: {path} (use it as "
+                  "policy:PATH in tsc bench)")
+    return 0
+
+
 def cmd_pipeline(args: argparse.Namespace) -> int:
     from tsc_algos.pipeline import PipelineConfig, run_pipeline
 
@@ -338,6 +351,12 @@ def build_parser(commands: Collection[str] | None = None) -> argparse.ArgumentPa
         p.add_argument("--workers", type=int, default=None)
         p.add_argument("--out", default="runs/marl")
     p.set_defaults(func=cmd_train_offline)
+
+    p = sub.add_parser("ensemble", help="one controller from several trained policies: the "
+                                        "mean of their greens (docs/offline.md, Deployment)")
+    p.add_argument("members", nargs="+", help="exported policy files (policy.pt)")
+    p.add_argument("--out", required=True, help="the ensemble's policy file")
+    p.set_defaults(func=cmd_ensemble)
 
     p = sub.add_parser("pipeline", help="NES -> dataset -> offline MADDPG -> evaluation report")
     if "pipeline" in options:

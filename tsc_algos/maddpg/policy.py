@@ -16,6 +16,19 @@ the flag is stripped before the actor sees the observation. Any other length is 
 ``load_policy(path, fallback=False)`` builds the policy without the fallback (for robustness
 comparisons): a missing agent's actor is fed the env's filled observation as it is (flag
 stripped); an observation that is ``None`` or not finite is then an error.
+
+Ensembles (:func:`export_ensemble`, ``tsc ensemble``): one file with the payloads of several
+exported policies trained for the same intersections (other training seeds, say), read by
+``load_policy`` like a single policy (:class:`EnsemblePolicy`), so ``tsc bench policy:ENS.pt``
+runs it. Each agent runs the members' mean greens, clipped to the plan's bounds and projected
+onto its cycle in whole seconds (what the env runs as it is). Members with a learned
+shared-cycle change may end on different cycles: the ensemble runs on their median cycle (the
+lower median for an even count), whose member's base plan is its plan and its fixed-time
+fallback. Offline training ends at another controller for every seed of the initialization and
+minibatches (each member's critics extrapolate differently where the data are thin); the mean
+keeps what they agree on. Averaging the *weights* of one run's checkpoints is another thing
+(``benchmarks/average_checkpoints.py``). What it gains on arterial5: docs/offline.md,
+"Ensembles of training seeds".
 """
 
 from __future__ import annotations
@@ -23,7 +36,7 @@ from __future__ import annotations
 import math
 import os
 import pickle
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +48,7 @@ from tsc_env.controllers import Controller
 from tsc_env.plan import SignalPlan
 
 FORMAT = "tsc-policy/1"
+ENSEMBLE_KIND = "ensemble"
 
 
 def export_policy(actors: Actors, base_plan: SignalPlan, spec: DatasetSpec,
@@ -155,16 +169,34 @@ class DeployedPolicy:
                 if a in down:
                     out[a] = np.asarray(self.base_plan[a].greens_s, np.float32)
                 else:
-                    n = self.base_plan[a].n_greens
-                    out[a] = self.actors.agent_action(obs, j)[:n].numpy().astype(np.float32)
-                    if self.keeps_cycle:
-                        out[a] = self.on_base_cycle(a, out[a])
+                    out[a] = np.asarray(self.agent_greens(obs, j), np.float32)
         return out
+
+    def agent_greens(self, obs: torch.Tensor, j: int) -> np.ndarray:
+        """Agent ``j``'s greens (seconds, [n_j]) from the padded observations ``obs`` [N, D]."""
+        agent = self.agents[j]
+        greens = self.actors.agent_action(obs, j)[:self.base_plan[agent].n_greens].numpy()
+        return self.on_base_cycle(agent, greens) if self.keeps_cycle else greens
+
+    def batch_greens(self, observations: torch.Tensor) -> torch.Tensor:
+        """Every agent's greens [T, N, P] (seconds, float64) over padded observations
+        [T, N, D], as the actors give them (:func:`mean_plan` averages them)."""
+        with torch.no_grad():
+            return self.actors(observations).double()
 
 
 def load_policy(path: str | os.PathLike, fallback: bool = True) -> DeployedPolicy:
-    """The exported policy at ``path``; ``fallback=False``: no fixed-time fallback (see the
+    """The exported policy at ``path`` (one policy, or an ensemble of them:
+    :func:`export_ensemble`); ``fallback=False``: no fixed-time fallback (see the
     module docstring)."""
+    data = read_payload(path)
+    if data["kind"] == ENSEMBLE_KIND:
+        return ensemble_from_payload(data, fallback=fallback)
+    return policy_from_payload(data, fallback=fallback)
+
+
+def read_payload(path: str | os.PathLike) -> dict:
+    """The plain data of the policy file at ``path`` (``ValueError`` if it is not one)."""
     try:
         # weights_only: plain containers and tensors only; a file that would run code on load
         # (a pickled object with a custom reduce) is refused instead of executed
@@ -177,6 +209,11 @@ def load_policy(path: str | os.PathLike, fallback: bool = True) -> DeployedPolic
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         fmt = data.get("format") if isinstance(data, dict) else type(data).__name__
         raise ValueError(f"{path} is not a tsc policy (format {fmt!r}; expected {FORMAT!r})")
+    return data
+
+
+def policy_from_payload(data: Mapping, fallback: bool = True) -> DeployedPolicy:
+    """The :class:`DeployedPolicy` of one exported policy's plain data (:func:`read_payload`)."""
     spec = DatasetSpec.from_dict(data["spec"])
     plan = SignalPlan.from_json(data["base_plan"])
     D, P, N = spec.max_obs, spec.max_greens, len(spec.agents)
@@ -192,6 +229,85 @@ def load_policy(path: str | os.PathLike, fallback: bool = True) -> DeployedPolic
                                  torch.zeros(N, P))
     actors.load_state_dict(data["state_dict"])
     return DeployedPolicy(actors, plan, list(spec.agents), D, fallback=fallback)
+
+
+# -- ensembles ----------------------------------------------------------------------------
+def _median_member(cycles: Sequence[float | None]) -> int:
+    """Index of the member with the median cycle (the lower median for an even count; the
+    first such member); members without one shared cycle count as their own cycle 0."""
+    order = sorted(range(len(cycles)), key=lambda i: (cycles[i] or 0.0, i))
+    return order[(len(order) - 1) // 2]
+
+
+def export_ensemble(member_paths: Sequence[str | os.PathLike], path: str | os.PathLike,
+                    info: Mapping | None = None) -> Path:
+    """Write the ensemble of the exported policies at ``member_paths`` to ``path`` atomically.
+
+    Refused (``ValueError``) with fewer than two members, a member that is itself an ensemble,
+    or members trained for other intersections or observations than the first's."""
+    paths = [Path(p) for p in member_paths]
+    if len(paths) < 2:
+        raise ValueError(f"an ensemble needs at least 2 member policies; got {len(paths)}")
+    payloads = [read_payload(p) for p in paths]
+    first = payloads[0]
+    for p, data in zip(paths, payloads):
+        if data["kind"] == ENSEMBLE_KIND:
+            raise ValueError(f"{p} is an ensemble already; give its members instead")
+        for key in ("obs_dims", "n_greens"):
+            if data[key] != first[key]:
+                raise ValueError(f"{p}: {key} {data[key]} differ from {paths[0]}'s "
+                                 f"{first[key]}: members must be trained for the same "
+                                 "intersections")
+        if data["spec"]["agents"] != first["spec"]["agents"]:
+            raise ValueError(f"{p}: agents {data['spec']['agents']} differ from {paths[0]}'s "
+                             f"{first['spec']['agents']}")
+    cycles = [SignalPlan.from_json(d["base_plan"]).shared_cycle_s for d in payloads]
+    chosen = _median_member(cycles)
+    payload = {"format": FORMAT, "kind": ENSEMBLE_KIND, "members": payloads,
+               "base_plan": payloads[chosen]["base_plan"], "spec": first["spec"],
+               "info": {**dict(info or {}), "members": [str(p) for p in paths],
+                        "member_cycles_s": cycles, "cycle_member": chosen}}
+    path = Path(path)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    torch.save(payload, tmp)
+    os.replace(tmp, path)
+    return path
+
+
+class EnsemblePolicy(DeployedPolicy):
+    """``policy(observations, missing=None) -> greens``: the members' mean greens on the
+    ensemble's base plan (module docstring). ``fallback`` as :class:`DeployedPolicy`'s."""
+
+    def __init__(self, members: Sequence[DeployedPolicy], base_plan: SignalPlan,
+                 fallback: bool = True):
+        first = members[0]
+        super().__init__(first.actors, base_plan, first.agents, first.max_obs, fallback)
+        self.members = list(members)
+        for m in self.members:
+            if m.env_kwargs != first.env_kwargs:
+                raise ValueError(f"ensemble members run in different env modes "
+                                 f"({first.env_kwargs} and {m.env_kwargs})")
+
+    def agent_greens(self, obs: torch.Tensor, j: int) -> np.ndarray:
+        """The mean of the members' greens of agent ``j`` on the ensemble's plan."""
+        agent = self.agents[j]
+        n = self.base_plan[agent].n_greens
+        greens = np.mean([m.actors.agent_action(obs, j)[:n].double().numpy()
+                          for m in self.members], axis=0)
+        return self.on_base_cycle(agent, greens)
+
+    def batch_greens(self, observations: torch.Tensor) -> torch.Tensor:
+        """The members' mean greens [T, N, P] over padded observations [T, N, D] (before the
+        projection onto the ensemble's cycle: :func:`~tsc_algos.maddpg.mean_plan` applies it to
+        the mean)."""
+        with torch.no_grad():
+            return torch.stack([m.actors(observations).double() for m in self.members]).mean(0)
+
+
+def ensemble_from_payload(data: Mapping, fallback: bool = True) -> EnsemblePolicy:
+    """The :class:`EnsemblePolicy` of a payload written by :func:`export_ensemble`."""
+    members = [policy_from_payload(m, fallback=False) for m in data["members"]]
+    return EnsemblePolicy(members, SignalPlan.from_json(data["base_plan"]), fallback=fallback)
 
 
 def mean_plan(policy: DeployedPolicy, observations: torch.Tensor) -> SignalPlan:
@@ -212,8 +328,7 @@ def mean_plan(policy: DeployedPolicy, observations: torch.Tensor) -> SignalPlan:
             or obs.shape[0] == 0:
         raise ValueError(f"observations of shape {tuple(obs.shape)}; expected [T > 0, "
                          f"{n_agents}, {policy.max_obs}] (states, agents, padded features)")
-    with torch.no_grad():
-        greens = policy.actors(obs).double().mean(0).numpy()               # [N, P] seconds
+    greens = policy.batch_greens(obs).mean(0).numpy()                     # [N, P] seconds
     plan = policy.base_plan
     return plan.with_greens({a: policy.on_base_cycle(a, greens[j, :plan[a].n_greens])
                              for j, a in enumerate(policy.agents)})
