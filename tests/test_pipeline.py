@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 from conftest import assert_run_environment
 
 from tsc_algos.cli import main
@@ -136,6 +137,38 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
         assert line.startswith(f"| {name} | {w.mean():.2f} ± "), (line, w)
 
 
+def test_pipeline_with_members_ships_the_ensemble_chosen_on_validation(short_user_model,
+                                                                      tmp_path):
+    """``--members 2``: two runs (training seeds 0 and 1000), each checkpoint their ensemble,
+    evaluated on the validation seeds; the best one is shipped and reported."""
+    out = tmp_path / "pipe"
+    scenario = str(short_user_model)
+    assert main(["pipeline", "--scenario", scenario, "--budget", "20", "--iterations", "4",
+                 "--eval-every", "2", "--explore-episodes", "0", "--members", "2",
+                 "--baselines", "webster", "--workers", "2", "--out", str(out)]) == 0
+    marl = out / "marl"
+    for k, seed in enumerate((0, 1000)):
+        ck = torch.load(marl / f"member{k}" / "checkpoint.pt", weights_only=True)
+        assert ck["config"]["seed"] == seed and ck["iteration"] == 4
+    curve = json.loads((marl / "curve.json").read_text())
+    assert [r["iteration"] for r in curve] == [2, 4]
+    best = min(curve, key=lambda r: (r["waiting_time_s"], r["iteration"]))
+    assert (marl / "chosen.pt").read_bytes() == Path(best["policy"]).read_bytes()
+    chosen = torch.load(marl / "chosen.pt", weights_only=True)
+    assert chosen["kind"] == "ensemble"
+    it = best["iteration"]
+    assert chosen["info"]["members"] == [str(marl / f"member{k}" / f"policy-{it:06d}.pt")
+                                         for k in range(2)]
+    # the curve's number is the ensemble's own mean over the validation seeds
+    policy = load_policy(marl / "chosen.pt")
+    sc = get_scenario(scenario)
+    val = [policy_episode(sc, policy, s)[0]["waiting_time_s"] for s in VALIDATION_SEEDS]
+    assert np.mean(val) == pytest.approx(best["waiting_time_s"], rel=1e-9)
+    report = (out / "report.md").read_text()
+    assert "the ensemble of 2 members (training seeds [0, 1000])" in report
+    assert f"- iteration {best['iteration']}: {best['waiting_time_s']:.2f} s (chosen)" in report
+
+
 def test_checkpoint_choice_is_the_lowest_validation_mean():
     from tsc_algos.pipeline import choose_checkpoint
 
@@ -166,7 +199,8 @@ def test_validation_seeds_must_not_overlap_the_reported_seeds():
                                         ("cycle_step_s", float("inf")),
                                         ("explore_episodes", -3), ("explore_episodes", 2.5),
                                         ("discount", "seconds"), ("gamma", 0.0),
-                                        ("gamma", 1.5)])
+                                        ("gamma", 1.5), ("members", 0), ("members", True),
+                                        ("members", 2.0)])
 def test_bad_exploration_settings_are_refused_before_any_stage_runs(field_, bad, tmp_path):
     from tsc_algos.pipeline import PipelineConfig, run_pipeline
 

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from tsc_algos.data import OfflineDataset, explore
-from tsc_algos.maddpg.policy import load_policy, mean_plan
+from tsc_algos.maddpg.policy import export_ensemble, load_policy, mean_plan
 from tsc_algos.maddpg.trainer import (
     CRITIC_ACTIONS,
     CURVE_METRICS,
@@ -130,6 +130,12 @@ class PipelineConfig:
     """stage 2's discount factor per base-plan cycle (tsc train-offline's default is 0.9;
     0.8 learns the controller in fewer updates on arterial5's validation seeds, docs/offline.md,
     "A shorter horizon and longer training")"""
+    members: int = 1
+    """offline controllers trained on the same data (training seeds seed + 1000 k, k <
+    members); above 1 the shipped controller is their ensemble (each agent runs the mean of
+    their greens, tsc ensemble), each checkpoint the ensemble of the members' same checkpoints,
+    chosen on the validation seeds (docs/offline.md, "Ensembles of training seeds"). Stage 2
+    then takes members times as long"""
     seed: int = NESConfig.seed
     """seed of both stages"""
     eval_seeds: tuple[int, ...] = HELDOUT_SEEDS
@@ -153,6 +159,10 @@ class PipelineConfig:
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name}={v!r}; expected a finite number >= 0 (seconds, or the "
                                  "learning rate; 0: none)")
+        if (isinstance(self.members, bool) or not isinstance(self.members, int)
+                or self.members < 1):
+            raise ValueError(f"members={self.members!r}; expected an integer >= 1 (offline "
+                             "controllers trained; above 1 their ensemble is shipped)")
         if int(self.explore_episodes) != self.explore_episodes or self.explore_episodes < 0:
             raise ValueError(f"explore_episodes={self.explore_episodes!r}; expected an integer "
                              ">= 0 (0: the NES queries only)")
@@ -210,9 +220,14 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
 
     say(f"stage 2: offline MADDPG ({','.join(components) or 'plain'}), {iterations} iterations")
     offline_cfg = cfg.offline_config(scenario)
-    trainer = OfflineTrainer(data_dir, nes_plan, offline_cfg, out / "marl",
-                             evaluate_fn=process_evaluator(str(scenario), workers or 2))
-    curve = trainer.train(progress=lambda it, logs: None)
+    evaluate = process_evaluator(str(scenario), workers or 2)
+    if cfg.members == 1:
+        trainer = OfflineTrainer(data_dir, nes_plan, offline_cfg, out / "marl",
+                                 evaluate_fn=evaluate)
+        curve = trainer.train(progress=lambda it, logs: None)
+    else:
+        curve = _train_ensemble(data_dir, nes_plan, offline_cfg, cfg.members, out / "marl",
+                                evaluate, say)
     chosen = choose_checkpoint(curve, cfg.fitness)
     policy_path = out / "marl" / "chosen.pt"
     atomic_write_bytes(policy_path, Path(chosen["policy"]).read_bytes())
@@ -240,7 +255,11 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
              f"critic on {cfg.critic_action}, {cfg.critic_ensemble} critic(s) per agent"
              + (f", shared-cycle step up to {cfg.cycle_step_s:g} s" if cfg.cycle_step_s else "")
              + f", {cfg.discount} discount, gamma {cfg.gamma:g}), "
-             f"{iterations} iterations, dataset = the NES queries"
+             f"{iterations} iterations"
+             + (f", the ensemble of {cfg.members} members (training seeds "
+                f"{[member_seed(seed, k) for k in range(cfg.members)]})"
+                if cfg.members > 1 else "")
+             + ", dataset = the NES queries"
              + (f" and {cfg.explore_episodes} exploration episodes ({_exploration(cfg)})."
                 if cfg.explore_episodes else " only."),
              f"Held-out SUMO seeds {list(eval_seeds)}; mean ± std over seeds.", "",
@@ -272,6 +291,38 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
                "mean_plan": str(fixed_path), "bench": bench, **env}
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1, default=str))
     return summary
+
+
+def member_seed(seed: int, k: int) -> int:
+    """Training seed of the pipeline's offline member ``k`` (member 0: the pipeline's seed)."""
+    return seed + 1000 * k
+
+
+def _train_ensemble(data_dir: Path, plan: SignalPlan, config: OfflineConfig, members: int,
+                    out: Path, evaluate: Callable, say: Callable[[str], None]) -> list[dict]:
+    """Train ``members`` offline runs (``out/member{k}``, training seeds :func:`member_seed`),
+    one after the other, then join each checkpoint of theirs into an ensemble
+    (``out/ensemble-NNNNNN.pt``) evaluated on ``config.eval_seeds``: the curve the checkpoint
+    is chosen from (``out/curve.json``; resumable: rows already evaluated are kept)."""
+    runs = []
+    for k in range(members):
+        say(f"  member {k + 1} of {members} (training seed {member_seed(config.seed, k)})")
+        cfg = dataclasses.replace(config, seed=member_seed(config.seed, k))
+        runs.append(OfflineTrainer(data_dir, plan, cfg, out / f"member{k}").train())
+    path = out / "curve.json"
+    done = {r["iteration"]: r for r in json.loads(path.read_text())} if path.exists() else {}
+    curve = []
+    for rows in zip(*runs):
+        it = rows[0]["iteration"]
+        if it not in done:
+            policy = export_ensemble([r["policy"] for r in rows], out / f"ensemble-{it:06d}.pt",
+                                     {"iteration": it})
+            done[it] = {"iteration": it, "policy": str(policy),
+                        "members": [r["policy"] for r in rows],
+                        **evaluate(str(policy), config.eval_seeds)}
+        curve.append(done[it])
+        atomic_write_text(path, json.dumps(curve, indent=1))
+    return curve
 
 
 def _exploration(cfg: PipelineConfig) -> str:
