@@ -36,6 +36,10 @@ def average_checkpoints(paths: list[Path], base_plan: SignalPlan, out: Path) -> 
     if not paths:
         raise ValueError("no checkpoints to average: give at least one --iterations value")
     payloads = [torch.load(p, weights_only=True) for p in paths]
+    for p, d in zip(paths, payloads):
+        if d.get("kind") == "ensemble":
+            raise ValueError(f"{p} is an ensemble of policies (tsc ensemble): average the "
+                             "checkpoints of one training run, not an ensemble")
     keys = set(payloads[0]["state_dict"])
     for p, d in zip(paths, payloads):
         if set(d["state_dict"]) != keys or d["spec"] != payloads[0]["spec"]:

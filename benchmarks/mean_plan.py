@@ -17,7 +17,6 @@ import argparse
 import sys
 
 import numpy as np
-import torch
 
 from tsc_algos.data.dataset import OfflineDataset
 from tsc_algos.maddpg import load_policy, mean_plan
@@ -33,8 +32,7 @@ def main() -> int:
     transitions, _ = OfflineDataset.open(args.dataset).load()
     obs = transitions["agents", "observation"]
     plan = mean_plan(policy, obs)
-    with torch.no_grad():
-        greens = policy.actors(obs).double()                            # [T, N, P] seconds
+    greens = policy.batch_greens(obs)            # [T, N, P] seconds (an ensemble: the mean)
     for j, agent in enumerate(policy.agents):
         n = plan[agent].n_greens
         g = greens[:, j, :n]

@@ -69,8 +69,9 @@ def test_an_ensemble_of_copies_is_that_controller_in_the_env(members, short_arte
     assert runs[2] != runs[0]  # another controller: the comparison can fail
 
 
-def _cycle_member(env, spec, cycle_change_s: float, path):
-    """An exact bounded policy with a learned shared-cycle change of ``cycle_change_s``."""
+def _cycle_member(env, spec, cycle_change_s: float, path, projection: str = "exact"):
+    """An exact bounded policy with a learned shared-cycle change of ``cycle_change_s`` (or,
+    ``projection="free"``, the free form, without one)."""
     plan = env.base_plan
     agents = list(spec.agents)
     N, P = len(agents), spec.max_greens
@@ -85,10 +86,11 @@ def _cycle_member(env, spec, cycle_change_s: float, path):
 
     actors = BoundedActors(spec.obs_dims, spec.n_greens, Normalizer(torch.zeros(N, D),
                                                                     torch.ones(N, D)),
-                           base, 5.0, projection="exact", min_greens=lo,
-                           max_greens=hi, cycle_step_s=4.0)
-    with torch.no_grad():
-        actors.cycle_shift.fill_(math.atanh(cycle_change_s / 4.0))
+                           base, 5.0, projection=projection, min_greens=lo,
+                           max_greens=hi, cycle_step_s=4.0 if projection == "exact" else 0.0)
+    if projection == "exact":
+        with torch.no_grad():
+            actors.cycle_shift.fill_(math.atanh(cycle_change_s / 4.0))
     return export_policy(actors, plan, spec, path)
 
 
@@ -137,4 +139,21 @@ def test_bad_ensembles_are_refused(members, tmp_path):
     foreign = export_policy(load_policy(paths[0]).actors, plan, spec, tmp_path / "foreign.pt")
     with pytest.raises(ValueError, match=r"foreign\.pt: agents .* differ"):
         export_ensemble([paths[0], foreign], tmp_path / "x.pt")
+    assert not (tmp_path / "x.pt").exists()
+
+
+def test_members_of_the_free_form_or_another_layout_are_refused(members, short_arterial5,
+                                                                tmp_path):
+    paths, _, _ = members
+    env, _ = controller_env(short_arterial5, "current")
+    spec = DatasetSpec.from_env(env)
+    free = _cycle_member(env, spec, 0.0, tmp_path / "free.pt", projection="free")
+    env.close()
+    with pytest.raises(ValueError, match=r"free\.pt: a policy of the free bounded action"):
+        export_ensemble([paths[0], free], tmp_path / "x.pt")
+    data = torch.load(paths[0], weights_only=True)
+    data["n_greens"] = [*data["n_greens"][:-1], data["n_greens"][-1] + 1]
+    torch.save(data, tmp_path / "other.pt")
+    with pytest.raises(ValueError, match=r"other\.pt: n_greens .* differ .* same intersections"):
+        export_ensemble([paths[0], tmp_path / "other.pt"], tmp_path / "x.pt")
     assert not (tmp_path / "x.pt").exists()

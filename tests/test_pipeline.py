@@ -150,8 +150,9 @@ def test_pipeline_with_members_ships_the_ensemble_chosen_on_validation(short_use
     for k, seed in enumerate((0, 1000)):
         ck = torch.load(marl / f"member{k}" / "checkpoint.pt", weights_only=True)
         assert ck["config"]["seed"] == seed and ck["iteration"] == 4
-    curve = json.loads((marl / "curve.json").read_text())
+    curve = json.loads((marl / "ensemble2" / "curve.json").read_text())
     assert [r["iteration"] for r in curve] == [2, 4]
+    assert not (marl / "curve.json").exists()  # no single run's curve to mistake for it
     best = min(curve, key=lambda r: (r["waiting_time_s"], r["iteration"]))
     assert (marl / "chosen.pt").read_bytes() == Path(best["policy"]).read_bytes()
     chosen = torch.load(marl / "chosen.pt", weights_only=True)
@@ -167,6 +168,13 @@ def test_pipeline_with_members_ships_the_ensemble_chosen_on_validation(short_use
     report = (out / "report.md").read_text()
     assert "the ensemble of 2 members (training seeds [0, 1000])" in report
     assert f"- iteration {best['iteration']}: {best['waiting_time_s']:.2f} s (chosen)" in report
+    # run again: every stage resumes (members trained, ensembles evaluated), the same choice
+    shipped = (marl / "chosen.pt").read_bytes()
+    assert main(["pipeline", "--scenario", scenario, "--budget", "20", "--iterations", "4",
+                 "--eval-every", "2", "--explore-episodes", "0", "--members", "2",
+                 "--baselines", "webster", "--workers", "2", "--out", str(out)]) == 0
+    assert json.loads((marl / "ensemble2" / "curve.json").read_text()) == curve
+    assert (marl / "chosen.pt").read_bytes() == shipped
 
 
 def test_checkpoint_choice_is_the_lowest_validation_mean():
@@ -200,7 +208,7 @@ def test_validation_seeds_must_not_overlap_the_reported_seeds():
                                         ("explore_episodes", -3), ("explore_episodes", 2.5),
                                         ("discount", "seconds"), ("gamma", 0.0),
                                         ("gamma", 1.5), ("members", 0), ("members", True),
-                                        ("members", 2.0)])
+                                        ("members", 1.5)])
 def test_bad_exploration_settings_are_refused_before_any_stage_runs(field_, bad, tmp_path):
     from tsc_algos.pipeline import PipelineConfig, run_pipeline
 

@@ -159,10 +159,11 @@ class PipelineConfig:
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name}={v!r}; expected a finite number >= 0 (seconds, or the "
                                  "learning rate; 0: none)")
-        if (isinstance(self.members, bool) or not isinstance(self.members, int)
-                or self.members < 1):
+        if (isinstance(self.members, bool) or not isinstance(self.members, (int, float))
+                or int(self.members) != self.members or self.members < 1):
             raise ValueError(f"members={self.members!r}; expected an integer >= 1 (offline "
                              "controllers trained; above 1 their ensemble is shipped)")
+        self.members = int(self.members)
         if int(self.explore_episodes) != self.explore_episodes or self.explore_episodes < 0:
             raise ValueError(f"explore_episodes={self.explore_episodes!r}; expected an integer "
                              ">= 0 (0: the NES queries only)")
@@ -301,24 +302,27 @@ def member_seed(seed: int, k: int) -> int:
 def _train_ensemble(data_dir: Path, plan: SignalPlan, config: OfflineConfig, members: int,
                     out: Path, evaluate: Callable, say: Callable[[str], None]) -> list[dict]:
     """Train ``members`` offline runs (``out/member{k}``, training seeds :func:`member_seed`),
-    one after the other, then join each checkpoint of theirs into an ensemble
-    (``out/ensemble-NNNNNN.pt``) evaluated on ``config.eval_seeds``: the curve the checkpoint
-    is chosen from (``out/curve.json``; resumable: rows already evaluated are kept)."""
+    one after the other, then join their checkpoints of each iteration (those every member
+    wrote) into an ensemble evaluated on ``config.eval_seeds``: the curve the checkpoint is
+    chosen from, in ``out/ensemble{members}/`` (``ensemble-NNNNNN.pt``, ``curve.json``).
+    Resumable: a member continues from its checkpoint, and a row already evaluated is kept
+    only if it joined the same member files."""
     runs = []
     for k in range(members):
         say(f"  member {k + 1} of {members} (training seed {member_seed(config.seed, k)})")
         cfg = dataclasses.replace(config, seed=member_seed(config.seed, k))
-        runs.append(OfflineTrainer(data_dir, plan, cfg, out / f"member{k}").train())
-    path = out / "curve.json"
+        curve = OfflineTrainer(data_dir, plan, cfg, out / f"member{k}").train()
+        runs.append({r["iteration"]: r["policy"] for r in curve})
+    folder = out / f"ensemble{members}"
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "curve.json"
     done = {r["iteration"]: r for r in json.loads(path.read_text())} if path.exists() else {}
     curve = []
-    for rows in zip(*runs):
-        it = rows[0]["iteration"]
-        if it not in done:
-            policy = export_ensemble([r["policy"] for r in rows], out / f"ensemble-{it:06d}.pt",
-                                     {"iteration": it})
-            done[it] = {"iteration": it, "policy": str(policy),
-                        "members": [r["policy"] for r in rows],
+    for it in sorted(set.intersection(*(set(r) for r in runs))):
+        paths = [r[it] for r in runs]
+        if done.get(it, {}).get("members") != paths:
+            policy = export_ensemble(paths, folder / f"ensemble-{it:06d}.pt", {"iteration": it})
+            done[it] = {"iteration": it, "policy": str(policy), "members": paths,
                         **evaluate(str(policy), config.eval_seeds)}
         curve.append(done[it])
         atomic_write_text(path, json.dumps(curve, indent=1))

@@ -233,8 +233,8 @@ def policy_from_payload(data: Mapping, fallback: bool = True) -> DeployedPolicy:
 
 # -- ensembles ----------------------------------------------------------------------------
 def _median_member(cycles: Sequence[float | None]) -> int:
-    """Index of the member with the median cycle (the lower median for an even count; the
-    first such member); members without one shared cycle count as their own cycle 0."""
+    """Index of a member with the median cycle (the lower median for an even count; members
+    with equal cycles have the same plan); members without one shared cycle count as 0."""
     order = sorted(range(len(cycles)), key=lambda i: (cycles[i] or 0.0, i))
     return order[(len(order) - 1) // 2]
 
@@ -258,6 +258,11 @@ def export_ensemble(member_paths: Sequence[str | os.PathLike], path: str | os.Pa
                 raise ValueError(f"{p}: {key} {data[key]} differ from {paths[0]}'s "
                                  f"{first[key]}: members must be trained for the same "
                                  "intersections")
+        if data.get("projection") == "free":
+            raise ValueError(f"{p}: a policy of the free bounded action (each intersection on "
+                             "its own cycle) cannot join an ensemble, which runs the mean "
+                             "greens on the plan's cycles; valid members: the exact, centered "
+                             "or unbounded forms")
         if data["spec"]["agents"] != first["spec"]["agents"]:
             raise ValueError(f"{p}: agents {data['spec']['agents']} differ from {paths[0]}'s "
                              f"{first['spec']['agents']}")
@@ -283,10 +288,6 @@ class EnsemblePolicy(DeployedPolicy):
         first = members[0]
         super().__init__(first.actors, base_plan, first.agents, first.max_obs, fallback)
         self.members = list(members)
-        for m in self.members:
-            if m.env_kwargs != first.env_kwargs:
-                raise ValueError(f"ensemble members run in different env modes "
-                                 f"({first.env_kwargs} and {m.env_kwargs})")
 
     def agent_greens(self, obs: torch.Tensor, j: int) -> np.ndarray:
         """The mean of the members' greens of agent ``j`` on the ensemble's plan."""

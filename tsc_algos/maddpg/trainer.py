@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import json
 import math
+import numbers
 import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import MISSING, asdict, dataclass, field, fields
@@ -76,7 +77,7 @@ LEGACY_CONFIG_ALWAYS = {"bounded_projection": "centered", "critic_action": "max_
 def _is_count(value, least: int) -> bool:
     """Whether ``value`` is a whole number >= ``least`` (``True`` / ``False`` are not counts,
     though Python takes them for 1 and 0)."""
-    return (isinstance(value, (int, float)) and not isinstance(value, bool)
+    return (isinstance(value, numbers.Real) and not isinstance(value, bool)
             and float(value).is_integer() and value >= least)
 
 
