@@ -42,6 +42,8 @@ def main() -> int:
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--out", required=True, help="folder of the ensembles and the bench")
     p.add_argument("--json", default=None)
+    p.add_argument("--no-members", action="store_true",
+                   help="bench the ensembles only (the members' numbers left out)")
     args = p.parse_args()
     runs, out = Path(args.runs), Path(args.out)
     groups = [[int(s) for s in g.split(",")] for g in args.groups]
@@ -59,8 +61,8 @@ def main() -> int:
             path = out / f"ensemble-{'-'.join(map(str, g))}-{it:06d}.pt"
             export_ensemble([member_path(runs, s, it) for s in g], path)
             ensembles[i, it] = f"policy:{path}"
-    members = {(s, it): f"policy:{member_path(runs, s, it)}"
-               for g in groups for s in g for it in args.iterations}
+    members = {} if args.no_members else {(s, it): f"policy:{member_path(runs, s, it)}"
+                                          for g in groups for s in g for it in args.iterations}
     controllers = [*ensembles.values(), *members.values()]
     rows = run_bench([args.scenario], controllers, args.seeds, out / "bench",
                      workers=args.workers, progress=lambda key: print(key, flush=True))["rows"]
@@ -68,14 +70,17 @@ def main() -> int:
     table = {}
     for it in args.iterations:
         ens = [waiting[ensembles[i, it]] for i in range(len(groups))]
-        mem = [statistics.mean(waiting[members[s, it]] for s in g) for g in groups]
-        table[str(it)] = {
-            "ensembles": {",".join(map(str, g)): w for g, w in zip(groups, ens)},
-            "members_mean": {",".join(map(str, g)): w for g, w in zip(groups, mem)},
-            "ensemble_mean": statistics.mean(ens), "ensemble_pstdev": statistics.pstdev(ens),
-            "member_mean": statistics.mean(mem)}
-        print(f"iteration {it}: ensembles {statistics.mean(ens):.2f} s (each "
-              f"{', '.join(f'{w:.2f}' for w in ens)}), their members {statistics.mean(mem):.2f} s")
+        row = {"ensembles": {",".join(map(str, g)): w for g, w in zip(groups, ens)},
+               "ensemble_mean": statistics.mean(ens), "ensemble_pstdev": statistics.pstdev(ens)}
+        line = (f"iteration {it}: ensembles {statistics.mean(ens):.2f} s (each "
+                f"{', '.join(f'{w:.2f}' for w in ens)})")
+        if members:
+            mem = [statistics.mean(waiting[members[s, it]] for s in g) for g in groups]
+            row |= {"members_mean": {",".join(map(str, g)): w for g, w in zip(groups, mem)},
+                    "member_mean": statistics.mean(mem)}
+            line += f", their members {statistics.mean(mem):.2f} s"
+        table[str(it)] = row
+        print(line)
     doc = {**stamp(), "scenario": args.scenario, "seeds": args.seeds, "groups": groups,
            "iterations": args.iterations, "by_iteration": table,
            "waiting_time_s": waiting}
