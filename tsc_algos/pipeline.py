@@ -17,7 +17,9 @@
    two critics per agent (their minimum), delta 15 s, a learned shared-cycle step of up to
    8 s, each cycle counted for its seconds in the critics' discount, gamma 0.8, 6000 updates;
    ``marl/mean_plan.json`` is the fixed-time plan that controller amounts to (its mean greens
-   over the training data's states, :func:`tsc_algos.maddpg.mean_plan`);
+   over the training data's states, :func:`tsc_algos.maddpg.mean_plan`). With ``--members K``
+   (default 1) K runs are trained (``marl/member{k}``) and each checkpoint is their ensemble
+   (``marl/ensemble{K}/``), chosen on the validation seeds the same way;
 3. ``bench/``: current plan, NES plan, the chosen controller, its mean plan, and baselines on
    held-out seeds;
 4. ``report.md``: the table and the figures, and what it ran with (``summary.json`` holds the
