@@ -96,6 +96,26 @@ def untrained_bounded_actors(env, seed: int = 0, delta_s: float = 10.0):
     return actors, spec
 
 
+def exported_untrained_policies(scenario, folder, seeds, delta_s: float = 8.0):
+    """Untrained bounded policies around ``scenario``'s current plan, one per seed (different
+    weights, the same layout), exported as ``folder/policy-{seed}.pt``; returns their paths,
+    the base plan and an observation of each agent (the env's first)."""
+    from tsc_algos.maddpg.policy import export_policy
+    from tsc_env.rollout import controller_env
+
+    env, _ = controller_env(scenario, "current")
+    try:
+        obs, _ = env.reset(seed=0)
+        paths = []
+        for seed in seeds:
+            actors, spec = untrained_bounded_actors(env, seed=seed, delta_s=delta_s)
+            paths.append(export_policy(actors, env.base_plan, spec,
+                                       Path(folder) / f"policy-{seed}.pt"))
+        return paths, env.base_plan, obs
+    finally:
+        env.close()
+
+
 def assert_run_environment(doc: dict, *, algos: bool = True) -> None:
     """``doc`` (a results file) records the versions it ran with and the machine
     (:mod:`tsc_env.versions`): those of this interpreter, this SUMO, this machine."""

@@ -10,11 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from conftest import untrained_bounded_actors
+from conftest import exported_untrained_policies
 
 from tsc_algos.data.spec import DatasetSpec
 from tsc_algos.maddpg.policy import export_policy, load_policy
-from tsc_env.rollout import controller_env
 
 SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "average_checkpoints.py"
 _spec = importlib.util.spec_from_file_location("average_checkpoints", SCRIPT)
@@ -26,15 +25,7 @@ _spec.loader.exec_module(average)
 def checkpoints(short_arterial5, tmp_path):
     """Two exported policies of the same layout with different weights, the env's base plan
     and an observation of each agent."""
-    env, _ = controller_env(short_arterial5, "current")
-    obs, _ = env.reset(seed=0)
-    paths = []
-    for seed in (1, 2):
-        actors, spec = untrained_bounded_actors(env, seed=seed, delta_s=8.0)
-        paths.append(export_policy(actors, env.base_plan, spec, tmp_path / f"policy-{seed}.pt"))
-    plan = env.base_plan
-    env.close()
-    return paths, plan, obs
+    return exported_untrained_policies(short_arterial5, tmp_path, (1, 2))
 
 
 def test_the_average_holds_the_mean_weights(checkpoints, tmp_path):

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 import torch
-from conftest import untrained_bounded_actors
+from conftest import exported_untrained_policies
 
 from tsc_algos.data.spec import DatasetSpec
 from tsc_algos.maddpg import BoundedActors, mean_plan
@@ -21,15 +21,7 @@ from tsc_env.rollout import controller_env, run_controller
 def members(short_arterial5, tmp_path):
     """Three exported untrained policies (different weights) around the env's base plan, the
     plan and one observation of each agent."""
-    env, _ = controller_env(short_arterial5, "current")
-    obs, _ = env.reset(seed=0)
-    paths = []
-    for seed in (1, 2, 3):
-        actors, spec = untrained_bounded_actors(env, seed=seed, delta_s=8.0)
-        paths.append(export_policy(actors, env.base_plan, spec, tmp_path / f"member-{seed}.pt"))
-    plan = env.base_plan
-    env.close()
-    return paths, plan, obs
+    return exported_untrained_policies(short_arterial5, tmp_path, (1, 2, 3))
 
 
 def test_the_ensemble_runs_the_members_mean_greens(members, tmp_path):

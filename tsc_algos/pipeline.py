@@ -44,6 +44,7 @@ from tsc_algos.maddpg.trainer import (
     PROJECTIONS,
     OfflineConfig,
     OfflineTrainer,
+    is_count,
     process_evaluator,
 )
 from tsc_algos.nes.run import run_nes
@@ -161,8 +162,7 @@ class PipelineConfig:
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name}={v!r}; expected a finite number >= 0 (seconds, or the "
                                  "learning rate; 0: none)")
-        if (isinstance(self.members, bool) or not isinstance(self.members, (int, float))
-                or int(self.members) != self.members or self.members < 1):
+        if not is_count(self.members, 1):
             raise ValueError(f"members={self.members!r}; expected an integer >= 1 (offline "
                              "controllers trained; above 1 their ensemble is shipped)")
         self.members = int(self.members)

@@ -33,6 +33,7 @@ keeps what they agree on. Averaging the *weights* of one run's checkpoints is an
 
 from __future__ import annotations
 
+import io
 import math
 import os
 import pickle
@@ -46,6 +47,7 @@ from tsc_algos.data.spec import DatasetSpec
 from tsc_algos.maddpg.modules import Actors, BoundedActors, Normalizer, UnboundedActors
 from tsc_env.controllers import Controller
 from tsc_env.plan import SignalPlan
+from tsc_env.util import atomic_write_bytes
 
 FORMAT = "tsc-policy/1"
 ENSEMBLE_KIND = "ensemble"
@@ -58,7 +60,6 @@ def export_policy(actors: Actors, base_plan: SignalPlan, spec: DatasetSpec,
     Bounded actors with a learned shared-cycle change (``cycle_step_s > 0``) are written with
     the change rounded to whole seconds and ``base_plan`` projected onto that cycle: the plan
     the env runs them on (its shared cycle) and the fixed-time fallback."""
-    path = Path(path)
     kind = "bounded" if isinstance(actors, BoundedActors) else "unbounded"
     state = actors.state_dict()
     info = dict(info or {})
@@ -81,10 +82,14 @@ def export_policy(actors: Actors, base_plan: SignalPlan, spec: DatasetSpec,
                "cycle_step_s": cycle_step,
                "base_plan": base_plan.to_json(),
                "spec": spec.to_dict(), "info": info}
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    torch.save(payload, tmp)
-    os.replace(tmp, path)
-    return path
+    return _save_payload(payload, path)
+
+
+def _save_payload(payload: dict, path: str | os.PathLike) -> Path:
+    """``torch.save`` of a policy file's plain data, written atomically."""
+    buf = io.BytesIO()
+    torch.save(payload, buf)
+    return atomic_write_bytes(path, buf.getvalue())
 
 
 class DeployedPolicy:
@@ -272,11 +277,7 @@ def export_ensemble(member_paths: Sequence[str | os.PathLike], path: str | os.Pa
                "base_plan": payloads[chosen]["base_plan"], "spec": first["spec"],
                "info": {**dict(info or {}), "members": [str(p) for p in paths],
                         "member_cycles_s": cycles, "cycle_member": chosen}}
-    path = Path(path)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    torch.save(payload, tmp)
-    os.replace(tmp, path)
-    return path
+    return _save_payload(payload, path)
 
 
 class EnsemblePolicy(DeployedPolicy):

@@ -74,7 +74,7 @@ LEGACY_CONFIG = {"tv_states": "cycle_start"}
 LEGACY_CONFIG_ALWAYS = {"bounded_projection": "centered", "critic_action": "max_green"}
 
 
-def _is_count(value, least: int) -> bool:
+def is_count(value, least: int) -> bool:
     """Whether ``value`` is a whole number >= ``least`` (``True`` / ``False`` are not counts,
     though Python takes them for 1 and 0)."""
     return (isinstance(value, numbers.Real) and not isinstance(value, bool)
@@ -224,10 +224,10 @@ class OfflineConfig:
         if not (isinstance(self.gamma, (int, float)) and not isinstance(self.gamma, bool)
                 and 0 < self.gamma <= 1):
             raise ValueError(f"gamma={self.gamma!r}; expected a discount factor in (0, 1]")
-        if not _is_count(self.critic_ensemble, 1):
+        if not is_count(self.critic_ensemble, 1):
             raise ValueError(f"critic_ensemble={self.critic_ensemble!r}; expected an integer "
                              ">= 1 (critics per agent)")
-        if not _is_count(self.actor_lr_decay, 0):
+        if not is_count(self.actor_lr_decay, 0):
             raise ValueError(f"actor_lr_decay={self.actor_lr_decay!r}; expected an integer >= 0 "
                              "(actor updates; 0: constant learning rates)")
         for name in ("deviation_penalty", "bc_weight", "critic_warmup", "src_near_s",
