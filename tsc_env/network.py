@@ -211,3 +211,38 @@ def through_next(edge):
         return None, []
     (to, conns), = targets.items()
     return to, [c for c in conns if c.getDirection() == "s"]
+
+
+def neighbouring_signals(net_file: str | os.PathLike, tls_ids: Sequence[str],
+                         max_edges: int = 4) -> dict[str, tuple[str, ...]]:
+    """Each light's neighbours among ``tls_ids``: the lights a vehicle can come from or go to
+    without crossing another of them, within ``max_edges`` road edges (a turn pocket or a
+    geometry node in between is an uncontrolled edge on the way). Symmetric; each tuple in
+    ``tls_ids`` order. What the actors' ``neighbours`` inputs read (docs/offline.md)."""
+    net = read_net(net_file)
+    tls_ids = list(tls_ids)
+    controlled_by: dict[str, str] = {}  # incoming edge -> the light that controls it
+    for tid in tls_ids:
+        for a, _b, _i in net.getTLS(tid).getConnections():
+            controlled_by.setdefault(a.getEdge().getID(), tid)
+    found: dict[str, set[str]] = {tid: set() for tid in tls_ids}
+    for tid in tls_ids:
+        start = {e for e, t in controlled_by.items() if t == tid}
+        frontier, seen = list(start), set(start)
+        for _ in range(max_edges):
+            nxt = []
+            for eid in frontier:
+                for pred in net.getEdge(eid).getIncoming():
+                    pid = pred.getID()
+                    if pid in seen:
+                        continue
+                    seen.add(pid)
+                    owner = controlled_by.get(pid)
+                    if owner is None:
+                        nxt.append(pid)  # uncontrolled: walk on upstream
+                    elif owner != tid:
+                        found[tid].add(owner)
+                        found[owner].add(tid)
+            frontier = nxt
+    order = {t: k for k, t in enumerate(tls_ids)}
+    return {t: tuple(sorted(found[t], key=order.__getitem__)) for t in tls_ids}

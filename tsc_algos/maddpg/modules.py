@@ -74,28 +74,59 @@ def last_greens_mask(obs_dims: Sequence[int], n_greens: Sequence[int], max_obs: 
     return mask
 
 
+def check_actor_inputs(inputs: Sequence[Sequence[int]] | None, n_agents: int
+                       ) -> list[list[int]]:
+    """``inputs`` as lists of agent indices, each agent's own first (``None``: own only);
+    ``ValueError`` naming the agent for a malformed entry."""
+    if inputs is None:
+        return [[j] for j in range(n_agents)]
+    inputs = [list(ins) for ins in inputs]
+    if len(inputs) != n_agents:
+        raise ValueError(f"actor inputs for {len(inputs)} agents; expected {n_agents}")
+    for j, ins in enumerate(inputs):
+        if (not ins or ins[0] != j or len(set(ins)) != len(ins)
+                or not all(isinstance(k, int) and 0 <= k < n_agents for k in ins)):
+            raise ValueError(f"agent {j}'s actor inputs {ins}: expected distinct agent indices "
+                             f"in [0, {n_agents}), its own ({j}) first")
+    return inputs
+
+
 class Actors(nn.Module):
     """The decentralized actors of all agents: the base class of every actor kind.
 
     One MLP per agent maps agent j's own (normalized) observation, its first ``D_j`` entries, to
     ``n_j`` raw outputs; a subclass's :meth:`squash` turns them into greens (seconds). The loss,
     the trainer and the deployed policy use only what this class defines (``raw``,
-    ``agent_action``, ``forward``, ``obs_dims``, ``n_greens``, ``P``), so they accept any kind:
-    :class:`BoundedActors`, :class:`UnboundedActors`.
+    ``agent_action``, ``forward``, ``obs_dims``, ``n_greens``, ``P``, ``inputs``), so they accept
+    any kind: :class:`BoundedActors`, :class:`UnboundedActors`.
+
+    ``inputs`` (default: each agent its own observation only) lists, per agent, the agents
+    whose observations its network reads, its own first: with the neighbouring intersections'
+    (:func:`tsc_env.network.neighbouring_signals`) an actor sees the queues upstream of its own
+    lanes, the platoons that reach it within the next cycle. Execution stays per
+    intersection, each reading its own and its neighbours' detectors.
     """
 
     def __init__(self, obs_dims: Sequence[int], n_greens: Sequence[int], obs_norm: Normalizer,
-                 hidden: Sequence[int] = (64, 64)):
+                 hidden: Sequence[int] = (64, 64),
+                 inputs: Sequence[Sequence[int]] | None = None):
         super().__init__()
         self.obs_dims, self.n_greens = list(obs_dims), list(n_greens)
+        N = len(self.obs_dims)
+        self.inputs = check_actor_inputs(inputs, N)
         self.obs_norm = obs_norm
-        self.nets = nn.ModuleList(mlp(d, n, hidden) for d, n in zip(obs_dims, n_greens))
+        self.nets = nn.ModuleList(mlp(sum(self.obs_dims[k] for k in ins), n, hidden)
+                                  for ins, n in zip(self.inputs, n_greens))
         self.P = max(n_greens)
 
     def raw(self, obs: torch.Tensor, j: int) -> torch.Tensor:
-        """Agent j's network output from its own observation only ([..., n_j])."""
-        o = self.obs_norm(obs)[..., j, : self.obs_dims[j]]
-        return self.nets[j](o)
+        """Agent j's network output from the observations it reads ([..., n_j]): its own,
+        then those of its ``inputs``."""
+        o = self.obs_norm(obs)
+        ins = self.inputs[j]
+        if len(ins) == 1:
+            return self.nets[j](o[..., j, : self.obs_dims[j]])
+        return self.nets[j](torch.cat([o[..., k, : self.obs_dims[k]] for k in ins], dim=-1))
 
     def squash(self, raw: torch.Tensor, j: int) -> torch.Tensor:
         """Agent j's greens [..., n_j] from its raw outputs (each actor kind defines it)."""
@@ -214,8 +245,9 @@ class BoundedActors(Actors):
     def __init__(self, obs_dims, n_greens, obs_norm, base_greens: torch.Tensor, delta_s: float,
                  hidden=(64, 64), projection: str = "centered",
                  min_greens: torch.Tensor | None = None, max_greens: torch.Tensor | None = None,
-                 plan_step_s: float = 0.0, cycle_step_s: float = 0.0):
-        super().__init__(obs_dims, n_greens, obs_norm, hidden)
+                 plan_step_s: float = 0.0, cycle_step_s: float = 0.0,
+                 inputs: Sequence[Sequence[int]] | None = None):
+        super().__init__(obs_dims, n_greens, obs_norm, hidden, inputs)
         if projection not in self.PROJECTIONS:
             raise ValueError(f"projection={projection!r}; valid: {list(self.PROJECTIONS)}")
         for name, v in (("plan_step_s", plan_step_s), ("cycle_step_s", cycle_step_s)):
@@ -297,8 +329,8 @@ class UnboundedActors(Actors):
     """greens = lo + (hi - lo) * sigmoid(f(o)) over the plan bounds (the ablation's actor)."""
 
     def __init__(self, obs_dims, n_greens, obs_norm, low: torch.Tensor, high: torch.Tensor,
-                 hidden=(64, 64)):
-        super().__init__(obs_dims, n_greens, obs_norm, hidden)
+                 hidden=(64, 64), inputs: Sequence[Sequence[int]] | None = None):
+        super().__init__(obs_dims, n_greens, obs_norm, hidden, inputs)
         self.register_buffer("low", torch.as_tensor(low, dtype=torch.float32))
         self.register_buffer("high", torch.as_tensor(high, dtype=torch.float32))
 

@@ -80,6 +80,7 @@ def export_policy(actors: Actors, base_plan: SignalPlan, spec: DatasetSpec,
                "projection": getattr(actors, "projection", None),
                "plan_step_s": getattr(actors, "plan_step_s", 0.0),
                "cycle_step_s": cycle_step,
+               "actor_inputs": [list(ins) for ins in actors.inputs],
                "base_plan": base_plan.to_json(),
                "spec": spec.to_dict(), "info": info}
     return _save_payload(payload, path)
@@ -151,7 +152,9 @@ class DeployedPolicy:
 
     def __call__(self, observations: Mapping[str, np.ndarray],
                  missing: Mapping[str, bool] | None = None) -> dict[str, np.ndarray]:
-        obs = torch.zeros(len(self.agents), self.max_obs)
+        # an agent absent or down reads as the dataset's mean observation (0 once normalized):
+        # what a neighbour's actor sees of it (its own greens are the base plan's, or absent)
+        obs = self.actors.obs_norm.mean.clone().reshape(len(self.agents), self.max_obs)
         down = set()
         for j, a in enumerate(self.agents):
             if a not in observations:
@@ -228,10 +231,11 @@ def policy_from_payload(data: Mapping, fallback: bool = True) -> DeployedPolicy:
                                data["delta_s"],
                                projection=data.get("projection") or "centered",
                                plan_step_s=float(data.get("plan_step_s") or 0.0),
-                               cycle_step_s=float(data.get("cycle_step_s") or 0.0))
+                               cycle_step_s=float(data.get("cycle_step_s") or 0.0),
+                               inputs=data.get("actor_inputs"))
     else:
         actors = UnboundedActors(data["obs_dims"], data["n_greens"], norm, torch.zeros(N, P),
-                                 torch.zeros(N, P))
+                                 torch.zeros(N, P), inputs=data.get("actor_inputs"))
     actors.load_state_dict(data["state_dict"])
     return DeployedPolicy(actors, plan, list(spec.agents), D, fallback=fallback)
 

@@ -67,6 +67,7 @@ CRITIC_ACTIONS = ("max_green", "deviation", "standardize")
 BA_MODES = BatchAugmentation.MODES
 ACTOR_ROWS = OfflineMADDPGLoss.ACTOR_ROWS
 ACTOR_OTHERS = OfflineMADDPGLoss.ACTOR_OTHERS
+ACTOR_INPUTS = ("own", "neighbours")
 DISCOUNTS = OfflineMADDPGLoss.DISCOUNTS
 # what a checkpoint written before a field existed was trained with, where that is not the
 # field's default (resuming it keeps its behaviour): with tv, and always
@@ -117,6 +118,11 @@ class OfflineConfig:
     """the other agents' actions in each actor's objective: 'data' (the recorded ones,
     MADDPG's) or 'policy' (their actors' own, FACMAC's centralised policy gradient: every
     agent's critic pushes every actor; docs/offline.md)"""
+    actor_inputs: str = field(default="own", metadata={"choices": ACTOR_INPUTS})
+    """what each actor reads: 'own' (its intersection's observation, the paper's) or
+    'neighbours' (its own, then each neighbouring intersection's: the lights a vehicle reaches
+    it from or goes to next, from the scenario's net, tsc_env.network.neighbouring_signals;
+    docs/offline.md)"""
     plan_step_s: float = 0.0
     """bounded actors, exact projection: bound (s) of a learned state-independent shift of each
     green on top of the state-dependent delta, the actor's own fixed-plan step (0: off;
@@ -211,6 +217,7 @@ class OfflineConfig:
                             ("tv_weights", TV_WEIGHTS), ("bounded_projection", PROJECTIONS),
                             ("critic_action", CRITIC_ACTIONS), ("ba_mode", BA_MODES),
                             ("actor_rows", ACTOR_ROWS), ("actor_others", ACTOR_OTHERS),
+                            ("actor_inputs", ACTOR_INPUTS),
                             ("discount", DISCOUNTS)):
             if getattr(self, name) not in valid:
                 raise ValueError(f"{name}={getattr(self, name)!r}; valid: {list(valid)}")
@@ -295,6 +302,27 @@ def _module_key(key: str) -> str:
         if key.startswith(prefix) and not key.startswith(prefix + "module."):
             return prefix + "module." + key[len(prefix):]
     return key
+
+
+def actor_inputs(kind: str, spec) -> list[list[int]] | None:
+    """Per agent, the agents whose observations its actor reads (``None``: its own only).
+
+    ``'neighbours'``: its own, then its neighbouring intersections' in agent order, from the
+    net of the dataset's scenario (read with sumolib; no simulation)."""
+    if kind == "own":
+        return None
+    from tsc_env.network import neighbouring_signals
+    from tsc_env.scenarios import get_scenario
+
+    try:
+        scenario = get_scenario(spec.scenario)
+        net_file = scenario.files().net_file
+    except (KeyError, ValueError, NotImplementedError) as err:
+        raise ValueError(f"actor_inputs={kind!r} reads the neighbours from the dataset's "
+                         f"scenario {spec.scenario!r}, which has no net here ({err})") from None
+    agents = list(spec.agents)
+    near = neighbouring_signals(net_file, agents)
+    return [[j] + [agents.index(b) for b in near[a]] for j, a in enumerate(agents)]
 
 
 def _field_default(f):
@@ -418,13 +446,16 @@ class OfflineTrainer:
         n_greens = list(spec.n_greens)
         lo_g = _padded(plan, lambda p: p.min_green_s, P)
         hi_g = _padded(plan, lambda p: p.max_green_s, P)
+        inputs = actor_inputs(cfg.actor_inputs, spec)
         if cfg.has("bounded"):
             actors = BoundedActors(spec.obs_dims, n_greens, self.obs_norm, self.base_greens,
                                    cfg.delta_s, projection=cfg.bounded_projection,
                                    min_greens=lo_g, max_greens=hi_g,
-                                   plan_step_s=cfg.plan_step_s, cycle_step_s=cfg.cycle_step_s)
+                                   plan_step_s=cfg.plan_step_s, cycle_step_s=cfg.cycle_step_s,
+                                   inputs=inputs)
         else:
-            actors = UnboundedActors(spec.obs_dims, n_greens, self.obs_norm, lo_g, hi_g)
+            actors = UnboundedActors(spec.obs_dims, n_greens, self.obs_norm, lo_g, hi_g,
+                                     inputs=inputs)
         scale = float(max(max(p.max_green_s) for p in plan))
         real = torch.zeros(N, P, dtype=torch.bool)  # the real (not padded) greens
         for j, n in enumerate(n_greens):

@@ -1,0 +1,128 @@
+"""Actors that read their neighbouring intersections' observations (``actor_inputs``).
+
+- :func:`neighbouring_signals` on real nets: arterial5's chain J1-J2-J3-J4-J5 (through the turn
+  pockets' uncontrolled edges), a 2x2 grid's four corners, symmetric;
+- an actor with neighbour inputs moves with its neighbours' observations and never with any
+  other agent's; an actor with its own inputs only moves with nobody else's;
+- the trainer builds them from the dataset's scenario, the exported policy carries them, and the
+  deployed policy gives the trainer's greens; a neighbour that is down or absent reads as the
+  dataset's mean observation (0 once normalized), not as zeros;
+- malformed inputs and an unknown ``actor_inputs`` are refused, naming what is valid.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+
+from tsc_algos.data import PlanSource, collect
+from tsc_algos.maddpg import BoundedActors, Normalizer, OfflineConfig, OfflineTrainer
+from tsc_algos.maddpg.modules import check_actor_inputs
+from tsc_algos.maddpg.policy import load_policy
+from tsc_env.network import neighbouring_signals
+from tsc_env.scenarios import get_scenario
+
+
+def test_neighbours_of_real_nets(arterial5):
+    tls = [p.tls_id for p in arterial5.current_plan()]
+    assert neighbouring_signals(arterial5.files().net_file, tls) == {
+        "J1": ("J2",), "J2": ("J1", "J3"), "J3": ("J2", "J4"), "J4": ("J3", "J5"), "J5": ("J4",)}
+    # of J2 and J4 alone, J3's edges are uncontrolled ones the walk goes on through
+    near = neighbouring_signals(arterial5.files().net_file, ["J2", "J4"])
+    assert near == {"J2": ("J4",), "J4": ("J2",)}
+    grid = get_scenario("grid:2x2")
+    ids = [p.tls_id for p in grid.current_plan()]
+    near = neighbouring_signals(grid.files().net_file, ids)
+    assert all(len(v) == 2 for v in near.values())
+    assert all(a in near[b] for a in ids for b in near[a])  # symmetric
+    assert all(a not in near[a] for a in ids)
+
+
+def _actors(inputs):
+    torch.manual_seed(0)
+    base = torch.tensor([[30.0, 30.0], [30.0, 30.0], [30.0, 30.0]])
+    norm = Normalizer(torch.zeros(3, 4), torch.ones(3, 4))
+    return BoundedActors([4, 4, 3], [2, 2, 2], norm, base, 5.0, projection="exact",
+                         inputs=inputs)
+
+
+def test_an_actor_moves_with_its_neighbours_observations_only():
+    a = _actors([[0, 1], [1, 0, 2], [2, 1]])
+    assert [net[0].in_features for net in a.nets] == [8, 11, 7]
+    obs = torch.randn(16, 3, 4)
+    g = a(obs)
+    for who, moved in ((0, {0, 1}), (1, {0, 1, 2}), (2, {1, 2})):
+        other = obs.clone()
+        other[:, who, :3] += 3.0
+        changed = {j for j in range(3) if not torch.allclose(a(other)[:, j], g[:, j])}
+        assert changed == moved, (who, changed)
+    # agent 2's observation has 3 entries: its padding is read by nobody
+    other = obs.clone()
+    other[:, 2, 3] += 100.0
+    torch.testing.assert_close(a(other), g)
+    own = _actors(None)
+    assert own.inputs == [[0], [1], [2]]
+    other = obs.clone()
+    other[:, 1] += 3.0
+    torch.testing.assert_close(own(other)[:, [0, 2]], own(obs)[:, [0, 2]])
+
+
+@pytest.mark.parametrize("bad", [[[0], [1]], [[1, 0], [1], [2]], [[0, 0], [1], [2]],
+                                 [[0, 3], [1], [2]], [[0], [], [2]]])
+def test_malformed_inputs_are_refused(bad):
+    with pytest.raises(ValueError, match="actor inputs"):
+        check_actor_inputs(bad, 3)
+
+
+def test_unknown_actor_inputs_is_refused():
+    valid = r"actor_inputs='everyone'; valid: \['own', 'neighbours'\]"
+    with pytest.raises(ValueError, match=valid):
+        OfflineConfig(actor_inputs="everyone")
+
+
+@pytest.fixture(scope="module")
+def small_dataset(tmp_path_factory, arterial5):
+    sc = dataclasses.replace(arterial5, end_s=arterial5.begin_s + 300, warmup_s=30)
+    root = tmp_path_factory.mktemp("ds")
+    plan = sc.current_plan()
+    collect(str(root), sc, [PlanSource(plan.to_json(), 5.0, "noisy")], [0], workers=1)
+    return root, sc
+
+
+def test_trained_neighbour_actors_are_exported_and_deployed_as_trained(small_dataset, tmp_path):
+    root, sc = small_dataset
+    plan = sc.current_plan()
+    cfg = OfflineConfig(actor_inputs="neighbours", iterations=4, eval_every=4, batch_size=8,
+                        bounded_projection="exact", scenario=sc.name)
+    trainer = OfflineTrainer(root, plan, cfg, tmp_path / "m")
+    trainer.train()
+    assert trainer.actors.inputs == [[0, 1], [1, 0, 2], [2, 1, 3], [3, 2, 4], [4, 3]]
+    policy = load_policy(tmp_path / "m" / "policy.pt")
+    assert policy.actors.inputs == trainer.actors.inputs
+    obs = trainer.data["agents", "observation"][:5]
+    agents = policy.agents
+    for row in obs:
+        observations = {a: row[j, : policy.obs_dims[j]].numpy() for j, a in enumerate(agents)}
+        got = policy(observations)
+        with torch.no_grad():
+            want = trainer.actors(row[None])[0]
+        for j, a in enumerate(agents):
+            n = plan[a].n_greens
+            np.testing.assert_allclose(got[a], want[j, :n].numpy(), atol=1e-5)
+    # J2's camera down: J2 gets its base greens, J1 reads J2 as the dataset's mean observation
+    row = obs[0]
+    observations = {a: row[j, : policy.obs_dims[j]].numpy() for j, a in enumerate(agents)}
+    got = policy(observations, missing={"J2": True})
+    np.testing.assert_allclose(got["J2"], plan["J2"].greens_s)
+    filled = row.clone()
+    filled[1] = policy.actors.obs_norm.mean[1]
+    with torch.no_grad():
+        want = trainer.actors(filled[None])[0]
+    np.testing.assert_allclose(got["J1"], want[0, : plan["J1"].n_greens].numpy(), atol=1e-5)
+    assert not np.allclose(got["J1"], policy(observations)["J1"])
+    # an absent neighbour reads the same way
+    del observations["J2"]
+    np.testing.assert_allclose(policy(observations)["J1"], got["J1"], atol=1e-6)
