@@ -64,7 +64,13 @@ def parse_variant(text: str) -> tuple[str, dict]:
         if k not in types or k in ("components", "seed", "eval_seeds", "scenario"):
             raise ValueError(f"variant {text!r}: unknown or fixed key {k!r}; valid: "
                              f"{sorted(set(types) - {'components', 'seed', 'eval_seeds'})}")
-        overrides[k] = type(getattr(OfflineConfig(), k))(v)
+        kind = type(getattr(OfflineConfig(), k))
+        if kind is bool:  # bool("false") is True: spell the two values out
+            if v.lower() not in ("true", "false"):
+                raise ValueError(f"variant {text!r}: {k}={v!r}; expected true or false")
+            overrides[k] = v.lower() == "true"
+        else:
+            overrides[k] = kind(v)
     OfflineConfig(**overrides)  # validates the components now, before any work
     return name, overrides
 

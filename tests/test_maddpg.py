@@ -296,6 +296,17 @@ def test_every_component_combination_trains(small_dataset, tmp_path, components)
     assert np.isfinite(curve[-1]["loss_actor"])
 
 
+def test_layer_norm_critics_are_built_and_trained_when_asked(small_dataset, tmp_path):
+    root, sc = small_dataset
+    assert OfflineConfig().critic_layer_norm is False
+    cfg = OfflineConfig(critic_layer_norm=True, iterations=2, eval_every=2, batch_size=8)
+    trainer = OfflineTrainer(root, sc.current_plan(), cfg, tmp_path / "m")
+    before = [p.detach().clone() for p in trainer.critics.parameters()]
+    curve = trainer.train()
+    assert trainer.critics.layer_norm and np.isfinite(curve[-1]["loss_value"])
+    assert any(not torch.equal(a, b) for a, b in zip(before, trainer.critics.parameters()))
+
+
 def test_per_agent_batch_augmentation_trains_on_more_rows(small_dataset, tmp_path):
     root, sc = small_dataset
     joint = OfflineTrainer(root, sc.current_plan(), OfflineConfig(

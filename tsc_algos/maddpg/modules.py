@@ -387,15 +387,22 @@ class CentralCritics(_ActionInput):
     pessimistic estimate of clipped double Q (TD3) and SAC-N (An et al. 2021): where the data do
     not pin Q down the members disagree and the minimum is low, so the actor is not drawn to
     the critics' extrapolation.
+
+    ``layer_norm``: each hidden layer's pre-activations are normalized over its units (no
+    learned scale or shift, so the state dict is the same): a critic's output is then bounded
+    by its last layer's weights whatever the input, which keeps its values for actions far
+    from the data's from growing without limit (Ball et al. 2023, offline data in RL).
     """
 
     def __init__(self, n_agents: int, obs_dim: int, n_greens_max: int, obs_norm: Normalizer,
                  action_scale_s: float, hidden: Sequence[int] = (256, 256),
-                 action_norm: Normalizer | None = None, ensemble: int = 1):
+                 action_norm: Normalizer | None = None, ensemble: int = 1,
+                 layer_norm: bool = False):
         super().__init__()
         if int(ensemble) != ensemble or ensemble < 1:
             raise ValueError(f"ensemble={ensemble}; expected an integer >= 1 (critics per agent)")
         self.obs_norm = obs_norm
+        self.layer_norm = bool(layer_norm)
         self.n_agents, self.ensemble = n_agents, int(ensemble)
         self._init_action_norm(n_agents, n_greens_max, action_scale_s, action_norm)
         d = n_agents * (obs_dim + n_greens_max)
@@ -425,6 +432,8 @@ class CentralCritics(_ActionInput):
             b = torch.stack([ls[depth].bias for ls in layers])        # [count, out]
             h = torch.matmul(h, w.transpose(-1, -2)) + b.unsqueeze(-2)
             if depth < len(layers[0]) - 1:
+                if self.layer_norm:
+                    h = nn.functional.layer_norm(h, h.shape[-1:])
                 h = torch.relu(h)
         return h.squeeze(-1)
 

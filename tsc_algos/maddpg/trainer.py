@@ -138,6 +138,9 @@ class OfflineConfig:
     critic_ensemble: int = 1
     """critics per agent (K): each member is regressed on the same targets, the targets and the
     actor use their minimum (clipped double Q, SAC-N's pessimism); 1: one critic, the paper's"""
+    critic_layer_norm: bool = False
+    """normalize each hidden layer of the critics over its units (no learned parameters): their
+    values stay bounded for actions far from the data's (off: the paper's MLP critics)"""
     gamma: float = 0.9
     """discount factor per cycle (with discount='time': per base-plan cycle of time)"""
     discount: str = field(default="cycle", metadata={"choices": DISCOUNTS})
@@ -464,7 +467,8 @@ class OfflineTrainer:
                                              self.base_greens, lo_g, hi_g, real, scale)
         self.actors = actors  # the loss wraps both in TensorDictModules with its keys
         self.critics = CentralCritics(N, D, P, self.obs_norm, scale, action_norm=self.action_norm,
-                                      ensemble=cfg.critic_ensemble)
+                                      ensemble=cfg.critic_ensemble,
+                                      layer_norm=cfg.critic_layer_norm)
         self.tv_net = (TruncatedValueNet(N, D, P, self.obs_norm, scale,
                                          action_norm=self.action_norm)
                        if cfg.has("tv") else None)
