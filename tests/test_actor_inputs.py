@@ -126,3 +126,21 @@ def test_trained_neighbour_actors_are_exported_and_deployed_as_trained(small_dat
     # an absent neighbour reads the same way
     del observations["J2"]
     np.testing.assert_allclose(policy(observations)["J1"], got["J1"], atol=1e-6)
+
+
+def test_the_neighbours_come_from_the_datasets_net_or_else_the_configs():
+    from tsc_algos.data.spec import DatasetSpec
+    from tsc_algos.maddpg.trainer import actor_inputs
+
+    agents = ("J1", "J2", "J3", "J4", "J5")
+    spec = DatasetSpec("arterial5", agents, (4,) * 5, (10,) * 5, 1)
+    chain = [[0, 1], [1, 0, 2], [2, 1, 3], [3, 2, 4], [4, 3]]
+    assert actor_inputs("neighbours", spec) == chain
+    assert actor_inputs("own", spec) is None
+    # a user model's dataset names it by its file's stem: the config's scenario then tells
+    stem = dataclasses.replace(spec, scenario="my_model")
+    assert actor_inputs("neighbours", stem, "arterial5") == chain
+    with pytest.raises(ValueError, match=r"'my_model'.*pass the scenario the data come from"):
+        actor_inputs("neighbours", stem)
+    with pytest.raises(ValueError, match="'grid:2x2': its net lacks some of the lights"):
+        actor_inputs("neighbours", stem, "grid:2x2")

@@ -307,25 +307,31 @@ def _module_key(key: str) -> str:
     return key
 
 
-def actor_inputs(kind: str, spec) -> list[list[int]] | None:
+def actor_inputs(kind: str, spec, scenario: str | None = None) -> list[list[int]] | None:
     """Per agent, the agents whose observations its actor reads (``None``: its own only).
 
     ``'neighbours'``: its own, then its neighbouring intersections' in agent order, from the
-    net of the dataset's scenario (read with sumolib; no simulation)."""
+    net of the dataset's scenario, or else of ``scenario`` (the config's: a user model's
+    dataset names it by its file's stem) where that net has the dataset's lights (read with
+    sumolib; no simulation)."""
     if kind == "own":
         return None
-    from tsc_env.network import neighbouring_signals
+    from tsc_env.network import neighbouring_signals, signal_ids
     from tsc_env.scenarios import get_scenario
 
-    try:
-        scenario = get_scenario(spec.scenario)
-        net_file = scenario.files().net_file
-    except (KeyError, ValueError, NotImplementedError) as err:
-        raise ValueError(f"actor_inputs={kind!r} reads the neighbours from the dataset's "
-                         f"scenario {spec.scenario!r}, which has no net here ({err})") from None
-    agents = list(spec.agents)
-    near = neighbouring_signals(net_file, agents)
-    return [[j] + [agents.index(b) for b in near[a]] for j, a in enumerate(agents)]
+    agents, tried = list(spec.agents), []
+    for name in dict.fromkeys(n for n in (spec.scenario, scenario) if n):
+        try:
+            net_file = get_scenario(name).files().net_file
+        except (KeyError, ValueError, NotImplementedError, OSError) as err:
+            tried.append(f"{name!r}: {err}")
+            continue
+        if set(agents) <= set(signal_ids(net_file)):
+            near = neighbouring_signals(net_file, agents)
+            return [[j] + [agents.index(b) for b in near[a]] for j, a in enumerate(agents)]
+        tried.append(f"{name!r}: its net lacks some of the lights {agents}")
+    raise ValueError(f"actor_inputs={kind!r} reads the neighbours from the dataset's net; no "
+                     f"net found ({'; '.join(tried)}): pass the scenario the data come from")
 
 
 def _field_default(f):
@@ -449,7 +455,7 @@ class OfflineTrainer:
         n_greens = list(spec.n_greens)
         lo_g = _padded(plan, lambda p: p.min_green_s, P)
         hi_g = _padded(plan, lambda p: p.max_green_s, P)
-        inputs = actor_inputs(cfg.actor_inputs, spec)
+        inputs = actor_inputs(cfg.actor_inputs, spec, cfg.scenario)
         if cfg.has("bounded"):
             actors = BoundedActors(spec.obs_dims, n_greens, self.obs_norm, self.base_greens,
                                    cfg.delta_s, projection=cfg.bounded_projection,
