@@ -1,4 +1,5 @@
-"""Actors that read their neighbouring intersections' observations (``actor_inputs``).
+"""What the actors read: their neighbouring intersections' observations (``actor_inputs``)
+and which lane features of their own (``actor_features``).
 
 - :func:`neighbouring_signals` on real nets: arterial5's chain J1-J2-J3-J4-J5 (through the turn
   pockets' uncontrolled edges), a 2x2 grid's four corners, symmetric;
@@ -7,7 +8,9 @@
 - the trainer builds them from the dataset's scenario, the exported policy carries them, and the
   deployed policy gives the trainer's greens; a neighbour that is down or absent reads as the
   dataset's mean observation (0 once normalized), not as zeros;
-- malformed inputs and an unknown ``actor_inputs`` are refused, naming what is valid.
+- malformed inputs and an unknown ``actor_inputs`` are refused, naming what is valid;
+- ``actor_features`` keeps the named rows of the ``default`` layout for the actors only (the
+  critics still read every feature), and the exported policy keeps the mask.
 """
 
 from __future__ import annotations
@@ -144,3 +147,43 @@ def test_the_neighbours_come_from_the_datasets_net_or_else_the_configs():
         actor_inputs("neighbours", stem)
     with pytest.raises(ValueError, match="'grid:2x2': its net lacks some of the lights"):
         actor_inputs("neighbours", stem, "grid:2x2")
+
+
+def test_actor_features_mask_the_actors_lane_rows_and_leave_the_critics_all(small_dataset,
+                                                                            tmp_path):
+    from tsc_algos.maddpg.trainer import actor_feature_mask
+
+    root, sc = small_dataset
+    plan = sc.current_plan()
+    cfg = OfflineConfig(actor_features="queue", iterations=2, eval_every=2, batch_size=8,
+                        bounded_projection="exact", scenario=sc.name)
+    trainer = OfflineTrainer(root, plan, cfg, tmp_path / "q")
+    spec = trainer.spec
+    keep = actor_feature_mask("queue", spec)
+    counts = actor_feature_mask("counts", spec)
+    for j, (d, n) in enumerate(zip(spec.obs_dims, spec.n_greens)):
+        lanes = (d - n - 1) // 4
+        assert keep[j, :lanes].all() and not keep[j, lanes:4 * lanes].any()
+        assert counts[j, :2 * lanes].all() and not counts[j, 2 * lanes:4 * lanes].any()
+        assert keep[j, d - 1] == 1  # the time fraction
+        assert not keep[j, d:].any()  # padding
+    # the actors' mask is the critics' (last greens dropped) times the feature mask
+    torch.testing.assert_close(trainer.actor_obs_norm.mask, trainer.obs_norm.mask * keep)
+    assert trainer.critics.obs_norm is trainer.obs_norm
+    trainer.train()
+    obs = trainer.data["agents", "observation"][:16]
+    moved = obs.clone()
+    for j, (d, n) in enumerate(zip(spec.obs_dims, spec.n_greens)):
+        lanes = (d - n - 1) // 4
+        moved[:, j, lanes:4 * lanes] += 5.0  # vehicles, speed ratio, waiting
+    with torch.no_grad():
+        torch.testing.assert_close(trainer.actors(moved), trainer.actors(obs))
+        acts = trainer.actors(obs)
+        assert not torch.allclose(trainer.critics(moved, acts), trainer.critics(obs, acts))
+    policy = load_policy(tmp_path / "q" / "policy.pt")
+    torch.testing.assert_close(policy.actors.obs_norm.mask, trainer.actor_obs_norm.mask)
+    with pytest.raises(ValueError, match=r"actor_features='speed'; valid: \['all', 'counts'"):
+        OfflineConfig(actor_features="speed")
+    other = dataclasses.replace(spec, observation="queue")
+    with pytest.raises(ValueError, match="the dataset's is 'queue'"):
+        actor_feature_mask("counts", other)

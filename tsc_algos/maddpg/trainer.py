@@ -68,6 +68,7 @@ BA_MODES = BatchAugmentation.MODES
 ACTOR_ROWS = OfflineMADDPGLoss.ACTOR_ROWS
 ACTOR_OTHERS = OfflineMADDPGLoss.ACTOR_OTHERS
 ACTOR_INPUTS = ("own", "neighbours")
+ACTOR_FEATURES = ("all", "counts", "queue")
 DISCOUNTS = OfflineMADDPGLoss.DISCOUNTS
 # what a checkpoint written before a field existed was trained with, where that is not the
 # field's default (resuming it keeps its behaviour): with tv, and always
@@ -123,6 +124,10 @@ class OfflineConfig:
     'neighbours' (its own, then each neighbouring intersection's: the lights a vehicle reaches
     it from or goes to next, from the scenario's net, tsc_env.network.neighbouring_signals;
     docs/offline.md)"""
+    actor_features: str = field(default="all", metadata={"choices": ACTOR_FEATURES})
+    """which lane features of the 'default' observation the actors read: 'all' (queue,
+    vehicles, speed ratio, mean waiting per lane), 'counts' (queue and vehicles) or 'queue'
+    (halting vehicles only); the time fraction always, the critics every feature"""
     plan_step_s: float = 0.0
     """bounded actors, exact projection: bound (s) of a learned state-independent shift of each
     green on top of the state-dependent delta, the actor's own fixed-plan step (0: off;
@@ -221,6 +226,7 @@ class OfflineConfig:
                             ("critic_action", CRITIC_ACTIONS), ("ba_mode", BA_MODES),
                             ("actor_rows", ACTOR_ROWS), ("actor_others", ACTOR_OTHERS),
                             ("actor_inputs", ACTOR_INPUTS),
+                            ("actor_features", ACTOR_FEATURES),
                             ("discount", DISCOUNTS)):
             if getattr(self, name) not in valid:
                 raise ValueError(f"{name}={getattr(self, name)!r}; valid: {list(valid)}")
@@ -305,6 +311,29 @@ def _module_key(key: str) -> str:
         if key.startswith(prefix) and not key.startswith(prefix + "module."):
             return prefix + "module." + key[len(prefix):]
     return key
+
+
+_LANE_FEATURES = {"counts": (0, 1), "queue": (0,)}  # rows of 'default': queue, vehicles, ...
+
+
+def actor_feature_mask(kind: str, spec) -> torch.Tensor | None:
+    """[N, D] mask (1 = keep) of the lane features the actors read (``None``: all of them).
+
+    The ``default`` observation is per agent ``[queue (L), vehicles (L), speed ratio (L),
+    mean waiting (L), last greens / C (n), time fraction]``; ``kind`` keeps the named rows
+    of its lanes and the tail (the last greens are dropped by ``mask_last_greens``)."""
+    if kind == "all":
+        return None
+    if spec.observation != "default":
+        raise ValueError(f"actor_features={kind!r} picks lane features of the 'default' "
+                         f"observation; the dataset's is {spec.observation!r} (use 'all')")
+    keep = torch.zeros(len(spec.agents), spec.max_obs)
+    for j, (d, n) in enumerate(zip(spec.obs_dims, spec.n_greens)):
+        lanes = (d - n - 1) // 4
+        for row in _LANE_FEATURES[kind]:
+            keep[j, row * lanes:(row + 1) * lanes] = 1.0
+        keep[j, d - n - 1:d] = 1.0
+    return keep
 
 
 def actor_inputs(kind: str, spec, scenario: str | None = None) -> list[list[int]] | None:
@@ -424,6 +453,9 @@ class OfflineTrainer:
         mask = (last_greens_mask(ds.spec.obs_dims, ds.spec.n_greens, ds.spec.max_obs,
                                  ds.spec.observation) if cfg.mask_last_greens else None)
         self.obs_norm = Normalizer(obs.mean(0), obs.std(0), mask)
+        keep = actor_feature_mask(cfg.actor_features, ds.spec)
+        self.actor_obs_norm = (self.obs_norm if keep is None else
+                               Normalizer(obs.mean(0), obs.std(0), self.obs_norm.mask * keep))
         self.tv_replay = None
         if cfg.has("tv"):
             rows = truncated_value_targets(tr, st, ds.spec.n_greens)
@@ -457,13 +489,13 @@ class OfflineTrainer:
         hi_g = _padded(plan, lambda p: p.max_green_s, P)
         inputs = actor_inputs(cfg.actor_inputs, spec, cfg.scenario)
         if cfg.has("bounded"):
-            actors = BoundedActors(spec.obs_dims, n_greens, self.obs_norm, self.base_greens,
+            actors = BoundedActors(spec.obs_dims, n_greens, self.actor_obs_norm, self.base_greens,
                                    cfg.delta_s, projection=cfg.bounded_projection,
                                    min_greens=lo_g, max_greens=hi_g,
                                    plan_step_s=cfg.plan_step_s, cycle_step_s=cfg.cycle_step_s,
                                    inputs=inputs)
         else:
-            actors = UnboundedActors(spec.obs_dims, n_greens, self.obs_norm, lo_g, hi_g,
+            actors = UnboundedActors(spec.obs_dims, n_greens, self.actor_obs_norm, lo_g, hi_g,
                                      inputs=inputs)
         scale = float(max(max(p.max_green_s) for p in plan))
         real = torch.zeros(N, P, dtype=torch.bool)  # the real (not padded) greens
