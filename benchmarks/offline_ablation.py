@@ -36,6 +36,7 @@ import numpy as np
 from common import stamp, write_json
 
 from tsc_env.seeds import HELDOUT_SEEDS
+from tsc_env.util import exit_with_parent
 
 COMPONENT_FLAGS = ("bounded", "ba", "src")
 
@@ -196,7 +197,9 @@ def main() -> int:
     save()
     # training runs are jobs, not episodes: one spawn process each (one torch thread), the
     # checkpoints then evaluated by the library's evaluator
-    with ProcessPoolExecutor(args.workers, mp_context=mp.get_context("spawn")) as pool:
+    # exit_with_parent: a killed ablation leaves no training runs behind on the cores
+    with ProcessPoolExecutor(args.workers, mp_context=mp.get_context("spawn"),
+                             initializer=exit_with_parent) as pool:
         jobs = {}
         for (name, o), seed in itertools.product(variants.items(), args.seeds):
             run_dir = str(out / name.replace("/", "_") / f"seed{seed}")

@@ -44,6 +44,7 @@ from tsc_env.metrics import EpisodeMetrics
 from tsc_env.plan import SignalPlan
 from tsc_env.plan.schedule import PlanSchedule
 from tsc_env.scenarios import Scenario, get_scenario
+from tsc_env.util import exit_with_parent
 
 Policy = Callable[[Mapping[str, np.ndarray]], Mapping[str, Any]]
 """``policy(observations) -> actions`` (greens in seconds per agent), optionally ``reset()``."""
@@ -184,6 +185,7 @@ def default_workers() -> int:
 
 
 def _init_worker(regs: dict) -> None:
+    exit_with_parent()  # a killed parent leaves no workers running its tasks
     install_registrations(regs)
 
 
