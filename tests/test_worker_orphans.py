@@ -1,8 +1,9 @@
 """A worker pool whose parent is killed leaves no worker running (``exit_with_parent``).
 
-A real parent process runs :class:`tsc_env.rollout.WorkerPool` tasks that would sleep for a
-minute, writes its workers' pids and is SIGKILLed (only it, not its process group, as a
-session's timeout or ``kill PID`` does); its spawned workers must be gone within seconds.
+A real parent process runs :class:`tsc_env.rollout.WorkerPool` tasks that open an env and
+would then sleep for a minute, writes its workers' pids and is SIGKILLed (only it, not its
+process group, as a session's timeout or ``kill PID`` does); its spawned workers must be gone
+within seconds, and their envs' work folders with them.
 """
 
 from __future__ import annotations
@@ -23,6 +24,13 @@ from pathlib import Path
 from tsc_env.rollout import WorkerPool
 
 def task(path):
+    import dataclasses
+    from tsc_env import CycleSignalEnv
+    from tsc_env.scenarios import get_scenario
+    sc = get_scenario("arterial5")
+    env = CycleSignalEnv(dataclasses.replace(sc, end_s=sc.begin_s + 300, warmup_s=0))
+    env.reset(seed=0)
+    Path(path, f"{os.getpid()}.workdir").write_text(str(env._workdir))
     Path(path, f"{os.getpid()}.pid").write_text(str(os.getppid()))
     time.sleep(60)
 
@@ -67,6 +75,8 @@ def test_workers_exit_when_their_parent_is_killed(tmp_path):
             time.sleep(0.3)
             alive = [w for w in alive if running(w)]
         assert not alive, f"workers {alive} outlived their killed parent"
+        folders = [Path(p.read_text()) for p in tmp_path.glob("*.workdir")]
+        assert len(folders) == 2 and not any(f.exists() for f in folders), folders
     finally:
         if proc.poll() is None:
             proc.kill()

@@ -175,6 +175,18 @@ def default_shared_cycle(plan: SignalPlan) -> int:
     return int(np.clip(max(plan.cycles_s.values()), lo, hi))
 
 
+_LIVE_WORKDIRS: set[str] = set()
+"""The work folders of this process's open envs (made at reset, removed at close)."""
+
+
+def remove_work_folders() -> None:
+    """Remove every open env's work folder: for a process about to end without closing its
+    envs (a pool worker whose parent is gone, :func:`tsc_env.util.exit_with_parent`)."""
+    for path in list(_LIVE_WORKDIRS):
+        shutil.rmtree(path, ignore_errors=True)
+        _LIVE_WORKDIRS.discard(path)
+
+
 class CycleSignalEnv(ParallelEnv):
     """PettingZoo parallel env over SUMO; one step is one signal cycle (see module docstring).
 
@@ -400,6 +412,7 @@ class CycleSignalEnv(ParallelEnv):
         if self._workdir is not None and self._workdir.is_dir():
             return
         self._workdir = Path(tempfile.mkdtemp(prefix="tsc-env-"))
+        _LIVE_WORKDIRS.add(str(self._workdir))
         self._base_add = self.base_plan.write_sumo_additional(
             self._workdir / "base_plan.add.xml", program_id="tsc-base",
             align_to_s=self.scenario.begin_s)
@@ -571,6 +584,7 @@ class CycleSignalEnv(ParallelEnv):
         self.agents = []
         if self._workdir is not None:
             shutil.rmtree(self._workdir, ignore_errors=True)
+            _LIVE_WORKDIRS.discard(str(self._workdir))
             self._workdir = None
 
     def __del__(self):

@@ -39,7 +39,7 @@ import numpy as np
 from tsc_env.controllers import Controller, FixedTimePolicy, get_controller
 from tsc_env.controllers.policies import ScheduledPlanPolicy, schedule_env_kwargs
 from tsc_env.controllers.registry import install_registrations, registrations
-from tsc_env.env import CycleSignalEnv
+from tsc_env.env import CycleSignalEnv, remove_work_folders
 from tsc_env.metrics import EpisodeMetrics
 from tsc_env.plan import SignalPlan
 from tsc_env.plan.schedule import PlanSchedule
@@ -185,7 +185,8 @@ def default_workers() -> int:
 
 
 def _init_worker(regs: dict) -> None:
-    exit_with_parent()  # a killed parent leaves no workers running its tasks
+    # a killed parent leaves no workers running its tasks, nor their envs' work folders
+    exit_with_parent(cleanup=remove_work_folders)
     install_registrations(regs)
 
 

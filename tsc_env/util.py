@@ -6,10 +6,12 @@ JSON, datasets' metadata) writes them the same way, without importing the plan m
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 
@@ -52,21 +54,25 @@ def _atomic_write(path: str | os.PathLike, data: str | bytes, mode: str) -> Path
     return path
 
 
-def exit_with_parent(poll_s: float = 1.0) -> None:
+def exit_with_parent(poll_s: float = 1.0, cleanup: Callable[[], None] | None = None) -> None:
     """End this (worker) process soon after the process that started it is gone.
 
     A worker pool's processes outlive a parent killed by a signal (``kill``, a session's
     timeout): they go on running their tasks on the machine's cores, unseen. This starts a
     daemon thread that checks every ``poll_s`` seconds whether the parent is still this
     process's parent and, if not, exits at once (``os._exit``: the parent that would have
-    taken the result is gone; results written atomically are whole or absent). The pools'
-    worker initializers call it."""
+    taken the result is gone; results written atomically are whole or absent), after
+    ``cleanup()`` (the pools' workers remove their envs' work folders). The pools' worker
+    initializers call it."""
     parent = os.getppid()
 
     def watch() -> None:
         while True:
             time.sleep(poll_s)
             if os.getppid() != parent:
+                if cleanup is not None:
+                    with contextlib.suppress(Exception):
+                        cleanup()
                 os._exit(1)
 
     threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
