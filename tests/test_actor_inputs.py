@@ -187,3 +187,21 @@ def test_actor_features_mask_the_actors_lane_rows_and_leave_the_critics_all(smal
     other = dataclasses.replace(spec, observation="queue")
     with pytest.raises(ValueError, match="the dataset's is 'queue'"):
         actor_feature_mask("counts", other)
+
+
+def test_a_checkpoint_resumes_only_with_the_neighbours_it_was_trained_with(small_dataset,
+                                                                          tmp_path):
+    root, sc = small_dataset
+    plan = sc.current_plan()
+    cfg = OfflineConfig(actor_inputs="neighbours", iterations=2, eval_every=2, batch_size=8,
+                        bounded_projection="exact", scenario=sc.name)
+    OfflineTrainer(root, plan, cfg, tmp_path / "m").train()
+    longer = dataclasses.replace(cfg, iterations=4)
+    assert OfflineTrainer(root, plan, longer, tmp_path / "m").state.iteration == 2
+    ck_path = tmp_path / "m" / "checkpoint.pt"
+    ck = torch.load(ck_path, weights_only=True)
+    assert ck["actor_inputs"] == [[0, 1], [1, 0, 2], [2, 1, 3], [3, 2, 4], [4, 3]]
+    ck["actor_inputs"] = [[0, 2], [1, 0, 2], [2, 1, 3], [3, 2, 4], [4, 3]]  # another net's
+    torch.save(ck, ck_path)
+    with pytest.raises(ValueError, match="trained with the actor inputs"):
+        OfflineTrainer(root, plan, longer, tmp_path / "m")

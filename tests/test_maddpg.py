@@ -299,6 +299,9 @@ def test_every_component_combination_trains(small_dataset, tmp_path, components)
 def test_layer_norm_critics_are_built_and_trained_when_asked(small_dataset, tmp_path):
     root, sc = small_dataset
     assert OfflineConfig().critic_layer_norm is False
+    for name in ("critic_layer_norm", "mask_last_greens"):  # bool("false") would be True
+        with pytest.raises(ValueError, match=f"{name}='false'; expected True or False"):
+            OfflineConfig(**{name: "false"})
     cfg = OfflineConfig(critic_layer_norm=True, iterations=2, eval_every=2, batch_size=8)
     trainer = OfflineTrainer(root, sc.current_plan(), cfg, tmp_path / "m")
     before = [p.detach().clone() for p in trainer.critics.parameters()]

@@ -176,15 +176,14 @@ def default_shared_cycle(plan: SignalPlan) -> int:
 
 
 _LIVE_WORKDIRS: set[str] = set()
-"""The work folders of this process's open envs (made at reset, removed at close)."""
+"""The work folders of this process's open envs (made when built or reset, removed at close)."""
 
 
 def remove_work_folders() -> None:
     """Remove every open env's work folder: for a process about to end without closing its
     envs (a pool worker whose parent is gone, :func:`tsc_env.util.exit_with_parent`)."""
-    for path in list(_LIVE_WORKDIRS):
-        shutil.rmtree(path, ignore_errors=True)
-        _LIVE_WORKDIRS.discard(path)
+    while _LIVE_WORKDIRS:
+        shutil.rmtree(_LIVE_WORKDIRS.pop(), ignore_errors=True)
 
 
 class CycleSignalEnv(ParallelEnv):

@@ -221,10 +221,14 @@ def neighbouring_signals(net_file: str | os.PathLike, tls_ids: Sequence[str],
     ``tls_ids`` order. What the actors' ``neighbours`` inputs read (docs/offline.md)."""
     net = read_net(net_file)
     tls_ids = list(tls_ids)
-    controlled_by: dict[str, str] = {}  # incoming edge -> the light that controls it
+    controlled_by: dict[str, str] = {}  # edge into a light's junction -> that light
     for tid in tls_ids:
-        for a, _b, _i in net.getTLS(tid).getConnections():
-            controlled_by.setdefault(a.getEdge().getID(), tid)
+        # every edge into the light's junctions, an uncontrolled slip lane's too: the walk
+        # stops at the light instead of passing through it
+        nodes = {a.getEdge().getToNode() for a, _b, _i in net.getTLS(tid).getConnections()}
+        for node in nodes:
+            for edge in node.getIncoming():
+                controlled_by.setdefault(edge.getID(), tid)
     found: dict[str, set[str]] = {tid: set() for tid in tls_ids}
     for tid in tls_ids:
         start = {e for e, t in controlled_by.items() if t == tid}

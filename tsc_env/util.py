@@ -59,20 +59,33 @@ def exit_with_parent(poll_s: float = 1.0, cleanup: Callable[[], None] | None = N
 
     A worker pool's processes outlive a parent killed by a signal (``kill``, a session's
     timeout): they go on running their tasks on the machine's cores, unseen. This starts a
-    daemon thread that checks every ``poll_s`` seconds whether the parent is still this
-    process's parent and, if not, exits at once (``os._exit``: the parent that would have
-    taken the result is gone; results written atomically are whole or absent), after
-    ``cleanup()`` (the pools' workers remove their envs' work folders). The pools' worker
-    initializers call it."""
+    daemon thread that waits for the parent's end and then exits at once (``os._exit``: the
+    parent that would have taken the result is gone; results written atomically are whole or
+    absent), after ``cleanup()`` (the pools' workers remove their envs' work folders). The
+    pools' worker initializers call it.
+
+    A process started by :mod:`multiprocessing` waits on its parent's sentinel, which is
+    ready from the parent's death on, even one during this process's start-up; any other
+    process checks every ``poll_s`` seconds whether its parent pid changed."""
+    import multiprocessing as mp
+    from multiprocessing.connection import wait
+
+    spawner = mp.parent_process()
     parent = os.getppid()
 
+    def leave() -> None:
+        if cleanup is not None:
+            with contextlib.suppress(Exception):
+                cleanup()
+        os._exit(1)
+
     def watch() -> None:
+        if spawner is not None and spawner.sentinel is not None:
+            wait([spawner.sentinel])
+            leave()
         while True:
             time.sleep(poll_s)
             if os.getppid() != parent:
-                if cleanup is not None:
-                    with contextlib.suppress(Exception):
-                        cleanup()
-                os._exit(1)
+                leave()
 
     threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()

@@ -240,6 +240,9 @@ class OfflineConfig:
         if not (isinstance(self.gamma, (int, float)) and not isinstance(self.gamma, bool)
                 and 0 < self.gamma <= 1):
             raise ValueError(f"gamma={self.gamma!r}; expected a discount factor in (0, 1]")
+        for name in ("critic_layer_norm", "mask_last_greens"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name}={getattr(self, name)!r}; expected True or False")
         if not is_count(self.critic_ensemble, 1):
             raise ValueError(f"critic_ensemble={self.critic_ensemble!r}; expected an integer "
                              ">= 1 (critics per agent)")
@@ -595,6 +598,11 @@ class OfflineTrainer:
             diff = sorted(k for k in set(theirs) | set(ours) if theirs.get(k) != ours.get(k))
             raise ValueError(f"{self._ckpt()} was written with another configuration "
                              f"(differs in {diff}); use another --out or the same settings")
+        inputs = [list(i) for i in self.actors.inputs]
+        if ck.get("actor_inputs", inputs) != inputs:  # the net's neighbours changed meanwhile
+            raise ValueError(f"{self._ckpt()} was trained with the actor inputs "
+                             f"{ck['actor_inputs']}; the net now gives {inputs}: use another "
+                             "--out, or the net it was trained on")
         state = {_module_key(k): v for k, v in ck["loss"].items()}
         for k, v in self.loss.state_dict().items():  # buffers a checkpoint predates: their
             if k not in state and ("action_norm" in k or ".dev_" in k):  # legacy values,
@@ -612,7 +620,7 @@ class OfflineTrainer:
         ck = {"config": asdict(self.config), "loss": self.loss.state_dict(),
               "opt_actor": self.opt_actor.state_dict(), "opt_critic": self.opt_critic.state_dict(),
               "gen": self.gen.get_state(), "iteration": self.state.iteration,
-              "curve": self.state.curve}
+              "curve": self.state.curve, "actor_inputs": [list(i) for i in self.actors.inputs]}
         if self.tv_net is not None:
             ck["tv"], ck["opt_tv"] = self.tv_net.state_dict(), self.opt_tv.state_dict()
         tmp = self._ckpt().with_suffix(".tmp")
