@@ -152,6 +152,19 @@ def short_arterial5(arterial5):
     return dataclasses.replace(arterial5, end_s=arterial5.begin_s + 600, warmup_s=60)
 
 
+@pytest.fixture(scope="session")
+def noisy_dataset(tmp_path_factory, arterial5):
+    """A recorded dataset to train on: one 300-s arterial5 episode (30-s warm-up) of the
+    current plan with 3-s per-cycle noise on its greens; ``(root, scenario)``."""
+    from tsc_algos.data import PlanSource, collect
+
+    sc = dataclasses.replace(arterial5, end_s=arterial5.begin_s + 300, warmup_s=30)
+    root = tmp_path_factory.mktemp("noisy-ds")
+    collect(str(root), sc, [PlanSource(sc.current_plan().to_json(), 3.0, "noisy")], [0],
+            workers=1)
+    return root, sc
+
+
 @pytest.fixture(autouse=True)
 def _release_simulations():
     """Every test leaves no live libsumo run behind (one per process)."""

@@ -21,9 +21,8 @@ import numpy as np
 import pytest
 import torch
 
-from tsc_algos.data import PlanSource, collect
 from tsc_algos.maddpg import BoundedActors, Normalizer, OfflineConfig, OfflineTrainer
-from tsc_algos.maddpg.modules import check_actor_inputs
+from tsc_algos.maddpg.modules import actor_feature_mask, check_actor_inputs
 from tsc_algos.maddpg.policy import load_policy
 from tsc_env.network import neighbouring_signals
 from tsc_env.scenarios import get_scenario
@@ -86,20 +85,16 @@ def test_unknown_actor_inputs_is_refused():
         OfflineConfig(actor_inputs="everyone")
 
 
-@pytest.fixture(scope="module")
-def small_dataset(tmp_path_factory, arterial5):
-    sc = dataclasses.replace(arterial5, end_s=arterial5.begin_s + 300, warmup_s=30)
-    root = tmp_path_factory.mktemp("ds")
-    plan = sc.current_plan()
-    collect(str(root), sc, [PlanSource(plan.to_json(), 5.0, "noisy")], [0], workers=1)
-    return root, sc
+def short_training(sc, iterations: int, **settings) -> OfflineConfig:
+    """A few updates of exact bounded actors on ``sc``'s data, one checkpoint at the end."""
+    return OfflineConfig(iterations=iterations, eval_every=iterations, batch_size=8,
+                         bounded_projection="exact", scenario=sc.name, **settings)
 
 
-def test_trained_neighbour_actors_are_exported_and_deployed_as_trained(small_dataset, tmp_path):
-    root, sc = small_dataset
+def test_trained_neighbour_actors_are_exported_and_deployed_as_trained(noisy_dataset, tmp_path):
+    root, sc = noisy_dataset
     plan = sc.current_plan()
-    cfg = OfflineConfig(actor_inputs="neighbours", iterations=4, eval_every=4, batch_size=8,
-                        bounded_projection="exact", scenario=sc.name)
+    cfg = short_training(sc, 4, actor_inputs="neighbours")
     trainer = OfflineTrainer(root, plan, cfg, tmp_path / "m")
     trainer.train()
     assert trainer.actors.inputs == [[0, 1], [1, 0, 2], [2, 1, 3], [3, 2, 4], [4, 3]]
@@ -149,14 +144,11 @@ def test_the_neighbours_come_from_the_datasets_net_or_else_the_configs():
         actor_inputs("neighbours", stem, "grid:2x2")
 
 
-def test_actor_features_mask_the_actors_lane_rows_and_leave_the_critics_all(small_dataset,
+def test_actor_features_mask_the_actors_lane_rows_and_leave_the_critics_all(noisy_dataset,
                                                                             tmp_path):
-    from tsc_algos.maddpg.trainer import actor_feature_mask
-
-    root, sc = small_dataset
+    root, sc = noisy_dataset
     plan = sc.current_plan()
-    cfg = OfflineConfig(actor_features="queue", iterations=2, eval_every=2, batch_size=8,
-                        bounded_projection="exact", scenario=sc.name)
+    cfg = short_training(sc, 2, actor_features="queue")
     trainer = OfflineTrainer(root, plan, cfg, tmp_path / "q")
     spec = trainer.spec
     keep = actor_feature_mask("queue", spec)
@@ -189,12 +181,11 @@ def test_actor_features_mask_the_actors_lane_rows_and_leave_the_critics_all(smal
         actor_feature_mask("counts", other)
 
 
-def test_a_checkpoint_resumes_only_with_the_neighbours_it_was_trained_with(small_dataset,
+def test_a_checkpoint_resumes_only_with_the_neighbours_it_was_trained_with(noisy_dataset,
                                                                           tmp_path):
-    root, sc = small_dataset
+    root, sc = noisy_dataset
     plan = sc.current_plan()
-    cfg = OfflineConfig(actor_inputs="neighbours", iterations=2, eval_every=2, batch_size=8,
-                        bounded_projection="exact", scenario=sc.name)
+    cfg = short_training(sc, 2, actor_inputs="neighbours")
     OfflineTrainer(root, plan, cfg, tmp_path / "m").train()
     longer = dataclasses.replace(cfg, iterations=4)
     assert OfflineTrainer(root, plan, longer, tmp_path / "m").state.iteration == 2

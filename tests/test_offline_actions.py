@@ -146,7 +146,7 @@ def test_the_env_runs_the_exact_actors_output_rounded_without_clip_back(short_ar
 
 
 def test_critics_see_deviations_in_the_chosen_units(tmp_path, request):
-    small = request.getfixturevalue("small_dataset")
+    small = request.getfixturevalue("noisy_dataset")
     from tsc_algos.maddpg import OfflineConfig, OfflineTrainer
 
     root, sc = small
@@ -166,19 +166,6 @@ def test_critics_see_deviations_in_the_chosen_units(tmp_path, request):
     assert torch.all(seen["standardize"][~real] == 0)
     with pytest.raises(ValueError, match="critic_action"):
         OfflineConfig(critic_action="seconds")
-
-
-@pytest.fixture(scope="module")
-def small_dataset(tmp_path_factory, arterial5):
-    import dataclasses
-
-    from tsc_algos.data import PlanSource, collect
-
-    sc = dataclasses.replace(arterial5, end_s=arterial5.begin_s + 300, warmup_s=30)
-    root = tmp_path_factory.mktemp("ds")
-    plan = sc.current_plan()
-    collect(str(root), sc, [PlanSource(plan.to_json(), 3.0, "noisy")], [0], workers=1)
-    return root, sc
 
 
 def test_free_actor_moves_each_cycle_and_its_policy_runs_in_own_cycle_mode(short_arterial5,

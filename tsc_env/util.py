@@ -7,11 +7,12 @@ JSON, datasets' metadata) writes them the same way, without importing the plan m
 from __future__ import annotations
 
 import contextlib
+import multiprocessing as mp
 import os
 import tempfile
 import threading
-import time
 from collections.abc import Callable
+from multiprocessing.connection import wait
 from pathlib import Path
 
 
@@ -54,38 +55,26 @@ def _atomic_write(path: str | os.PathLike, data: str | bytes, mode: str) -> Path
     return path
 
 
-def exit_with_parent(poll_s: float = 1.0, cleanup: Callable[[], None] | None = None) -> None:
-    """End this (worker) process soon after the process that started it is gone.
+def exit_with_parent(cleanup: Callable[[], None] | None = None) -> None:
+    """End this pool worker soon after the process that started it is gone.
 
     A worker pool's processes outlive a parent killed by a signal (``kill``, a session's
     timeout): they go on running their tasks on the machine's cores, unseen. This starts a
-    daemon thread that waits for the parent's end and then exits at once (``os._exit``: the
-    parent that would have taken the result is gone; results written atomically are whole or
-    absent), after ``cleanup()`` (the pools' workers remove their envs' work folders). The
-    pools' worker initializers call it.
+    daemon thread that waits on the parent's :mod:`multiprocessing` sentinel (ready from the
+    parent's death on, even one during this worker's start-up) and then exits at once
+    (``os._exit``: the parent that would have taken the result is gone; results written
+    atomically are whole or absent), after ``cleanup()`` (the pools' workers remove their envs'
+    work folders). The pools' worker initializers call it; in a process that multiprocessing
+    did not start it does nothing."""
+    parent = mp.parent_process()
+    if parent is None or parent.sentinel is None:
+        return
 
-    A process started by :mod:`multiprocessing` waits on its parent's sentinel, which is
-    ready from the parent's death on, even one during this process's start-up; any other
-    process checks every ``poll_s`` seconds whether its parent pid changed."""
-    import multiprocessing as mp
-    from multiprocessing.connection import wait
-
-    spawner = mp.parent_process()
-    parent = os.getppid()
-
-    def leave() -> None:
+    def watch() -> None:
+        wait([parent.sentinel])
         if cleanup is not None:
             with contextlib.suppress(Exception):
                 cleanup()
         os._exit(1)
-
-    def watch() -> None:
-        if spawner is not None and spawner.sentinel is not None:
-            wait([spawner.sentinel])
-            leave()
-        while True:
-            time.sleep(poll_s)
-            if os.getppid() != parent:
-                leave()
 
     threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()

@@ -74,6 +74,29 @@ def last_greens_mask(obs_dims: Sequence[int], n_greens: Sequence[int], max_obs: 
     return mask
 
 
+_LANE_FEATURES = {"counts": (0, 1), "queue": (0,)}  # rows of 'default': queue, vehicles, ...
+
+
+def actor_feature_mask(kind: str, spec) -> torch.Tensor | None:
+    """[N, D] mask (1 = keep) of the lane features the actors read (``None``: all of them).
+
+    The ``default`` observation is per agent ``[queue (L), vehicles (L), speed ratio (L),
+    mean waiting (L), last greens / C (n), time fraction]``; ``kind`` keeps the named rows
+    of its lanes and the tail (the last greens are dropped by ``mask_last_greens``)."""
+    if kind == "all":
+        return None
+    if spec.observation != "default":
+        raise ValueError(f"actor_features={kind!r} picks lane features of the 'default' "
+                         f"observation; the dataset's is {spec.observation!r} (use 'all')")
+    keep = torch.zeros(len(spec.agents), spec.max_obs)
+    for j, (d, n) in enumerate(zip(spec.obs_dims, spec.n_greens)):
+        lanes = (d - n - 1) // 4
+        for row in _LANE_FEATURES[kind]:
+            keep[j, row * lanes:(row + 1) * lanes] = 1.0
+        keep[j, d - n - 1:d] = 1.0
+    return keep
+
+
 def check_actor_inputs(inputs: Sequence[Sequence[int]] | None, n_agents: int
                        ) -> list[list[int]]:
     """``inputs`` as lists of agent indices, each agent's own first (``None``: own only);

@@ -80,7 +80,7 @@ def export_policy(actors: Actors, base_plan: SignalPlan, spec: DatasetSpec,
                "projection": getattr(actors, "projection", None),
                "plan_step_s": getattr(actors, "plan_step_s", 0.0),
                "cycle_step_s": cycle_step,
-               "actor_inputs": [list(ins) for ins in actors.inputs],
+               "actor_inputs": actors.inputs,
                "base_plan": base_plan.to_json(),
                "spec": spec.to_dict(), "info": info}
     return _save_payload(payload, path)
@@ -154,7 +154,7 @@ class DeployedPolicy:
                  missing: Mapping[str, bool] | None = None) -> dict[str, np.ndarray]:
         # an agent absent or down reads as the dataset's mean observation (0 once normalized):
         # what a neighbour's actor sees of it (its own greens are the base plan's, or absent)
-        obs = self.actors.obs_norm.mean.clone().reshape(len(self.agents), self.max_obs)
+        obs = self.actors.obs_norm.mean.clone()
         down = set()
         for j, a in enumerate(self.agents):
             if a not in observations:

@@ -50,11 +50,14 @@ from tsc_algos.maddpg.modules import (
     TruncatedValueNet,
     UnboundedActors,
     action_normalizer,
+    actor_feature_mask,
     last_greens_mask,
 )
 from tsc_algos.maddpg.policy import export_policy
+from tsc_env.network import neighbouring_signals, signal_ids
 from tsc_env.plan import SignalPlan
 from tsc_env.rollout import process_map, run_controller
+from tsc_env.scenarios import get_scenario
 from tsc_env.seeds import HELDOUT_SEEDS
 from tsc_env.util import atomic_write_text
 
@@ -316,29 +319,6 @@ def _module_key(key: str) -> str:
     return key
 
 
-_LANE_FEATURES = {"counts": (0, 1), "queue": (0,)}  # rows of 'default': queue, vehicles, ...
-
-
-def actor_feature_mask(kind: str, spec) -> torch.Tensor | None:
-    """[N, D] mask (1 = keep) of the lane features the actors read (``None``: all of them).
-
-    The ``default`` observation is per agent ``[queue (L), vehicles (L), speed ratio (L),
-    mean waiting (L), last greens / C (n), time fraction]``; ``kind`` keeps the named rows
-    of its lanes and the tail (the last greens are dropped by ``mask_last_greens``)."""
-    if kind == "all":
-        return None
-    if spec.observation != "default":
-        raise ValueError(f"actor_features={kind!r} picks lane features of the 'default' "
-                         f"observation; the dataset's is {spec.observation!r} (use 'all')")
-    keep = torch.zeros(len(spec.agents), spec.max_obs)
-    for j, (d, n) in enumerate(zip(spec.obs_dims, spec.n_greens)):
-        lanes = (d - n - 1) // 4
-        for row in _LANE_FEATURES[kind]:
-            keep[j, row * lanes:(row + 1) * lanes] = 1.0
-        keep[j, d - n - 1:d] = 1.0
-    return keep
-
-
 def actor_inputs(kind: str, spec, scenario: str | None = None) -> list[list[int]] | None:
     """Per agent, the agents whose observations its actor reads (``None``: its own only).
 
@@ -348,9 +328,6 @@ def actor_inputs(kind: str, spec, scenario: str | None = None) -> list[list[int]
     sumolib; no simulation)."""
     if kind == "own":
         return None
-    from tsc_env.network import neighbouring_signals, signal_ids
-    from tsc_env.scenarios import get_scenario
-
     agents, tried = list(spec.agents), []
     for name in dict.fromkeys(n for n in (spec.scenario, scenario) if n):
         try:
@@ -457,8 +434,9 @@ class OfflineTrainer:
                                  ds.spec.observation) if cfg.mask_last_greens else None)
         self.obs_norm = Normalizer(obs.mean(0), obs.std(0), mask)
         keep = actor_feature_mask(cfg.actor_features, ds.spec)
-        self.actor_obs_norm = (self.obs_norm if keep is None else
-                               Normalizer(obs.mean(0), obs.std(0), self.obs_norm.mask * keep))
+        self.actor_obs_norm = (self.obs_norm if keep is None else  # the same statistics
+                               Normalizer(self.obs_norm.mean.clone(), self.obs_norm.std.clone(),
+                                          self.obs_norm.mask * keep))
         self.tv_replay = None
         if cfg.has("tv"):
             rows = truncated_value_targets(tr, st, ds.spec.n_greens)
@@ -598,7 +576,7 @@ class OfflineTrainer:
             diff = sorted(k for k in set(theirs) | set(ours) if theirs.get(k) != ours.get(k))
             raise ValueError(f"{self._ckpt()} was written with another configuration "
                              f"(differs in {diff}); use another --out or the same settings")
-        inputs = [list(i) for i in self.actors.inputs]
+        inputs = self.actors.inputs
         if ck.get("actor_inputs", inputs) != inputs:  # the net's neighbours changed meanwhile
             raise ValueError(f"{self._ckpt()} was trained with the actor inputs "
                              f"{ck['actor_inputs']}; the net now gives {inputs}: use another "
@@ -620,7 +598,7 @@ class OfflineTrainer:
         ck = {"config": asdict(self.config), "loss": self.loss.state_dict(),
               "opt_actor": self.opt_actor.state_dict(), "opt_critic": self.opt_critic.state_dict(),
               "gen": self.gen.get_state(), "iteration": self.state.iteration,
-              "curve": self.state.curve, "actor_inputs": [list(i) for i in self.actors.inputs]}
+              "curve": self.state.curve, "actor_inputs": self.actors.inputs}
         if self.tv_net is not None:
             ck["tv"], ck["opt_tv"] = self.tv_net.state_dict(), self.opt_tv.state_dict()
         tmp = self._ckpt().with_suffix(".tmp")
