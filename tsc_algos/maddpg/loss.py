@@ -63,6 +63,17 @@ same traffic costs more on a shorter cycle, and critics learnt on data with vari
 the longer ones for that alone. With ``"time"`` the target is the discounted time integral of
 the waiting rate, whichever cycle it is cut into (the two agree where ``C_i(a) = C_b,i``).
 
+Target policy smoothing (TD3, Fujimoto et al. 2018; ``target_noise_s`` = sigma > 0) evaluates
+the target critics at a noisy target action, so the critics are regressed on values averaged
+over a few seconds of green around it instead of a single point an actor can exploit::
+
+    a'_j = nearest_feasible_j(mu'_j(o'_j) + clip(N(0, sigma^2), -c, c))
+
+per green, in seconds, then put back within actor j's bounds on the target action's own cycle
+(:meth:`Actors.nearest_feasible`: the zero-sum projection for bounded actors), so the noisy
+action is one the env runs. ``c`` is ``target_noise_clip_s`` (default 2.5 sigma, TD3's 0.5
+for 0.2). The noise is drawn from ``noise_generator`` (the trainer's seeded one).
+
 ``actor_others="policy"`` replaces the others' data actions in the actor's objective by their
 actors' own (the centralised policy gradient of FACMAC, Peng et al. 2021)::
 
@@ -75,6 +86,7 @@ cycle step (one parameter for all) is moved by the joint value of the cycle it s
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import torch
@@ -137,8 +149,20 @@ class OfflineMADDPGLoss(LossModule):
                  base_cycle_s: torch.Tensor | None = None, qbar_at_phase_starts: bool = False,
                  deviation_penalty: float = 0.0, bc_weight: float = 0.0,
                  actor_rows: str = "all", actor_others: str = "data",
-                 discount: str = "cycle"):
+                 discount: str = "cycle", target_noise_s: float = 0.0,
+                 target_noise_clip_s: float | None = None,
+                 noise_generator: torch.Generator | None = None):
         super().__init__()
+        clip = 2.5 * target_noise_s if target_noise_clip_s is None else target_noise_clip_s
+        for name, v in (("target_noise_s", target_noise_s), ("target_noise_clip_s", clip)):
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool)
+                    and math.isfinite(v) and v >= 0):
+                raise ValueError(f"{name}={v!r}; expected seconds >= 0 (0: no target smoothing)")
+        if target_noise_s > 0 and clip == 0:
+            raise ValueError(f"target_noise_clip_s=0 with target_noise_s={target_noise_s}: "
+                             "the noise would always be 0; expected seconds > 0")
+        self.target_noise_s, self.target_noise_clip_s = float(target_noise_s), float(clip)
+        self.noise_generator = noise_generator
         if discount not in self.DISCOUNTS:
             raise ValueError(f"discount={discount!r}; valid: {list(self.DISCOUNTS)}")
         if discount == "time" and (lost_time_after_green is None or base_cycle_s is None):
@@ -282,13 +306,30 @@ class OfflineMADDPGLoss(LossModule):
         """TD targets y [B, N] (no gradient)."""
         with torch.no_grad():
             nxt = td.get(self.tensor_keys.next_observation)
-            q_next = self.q_values(nxt, self.actions(nxt, target=True), target=True)
+            a_next = self.actions(nxt, target=True)
+            if self.target_noise_s > 0:
+                a_next = self.smoothed(a_next)
+            q_next = self.q_values(nxt, a_next, target=True)
             done = td.get(self.tensor_keys.done).float().reshape(-1, 1)
             r = self.cycle_reward(td) / self.reward_scale
             if self.discount == "time":
                 w = self.cycle_fraction(td)
                 return w * r + torch.pow(self.gamma, w) * (1 - done) * q_next
             return r + self.gamma * (1 - done) * q_next
+
+    def smoothed(self, greens: torch.Tensor) -> torch.Tensor:
+        """Target policy smoothing: ``greens`` [B, N, P] plus clipped Gaussian noise per real
+        green, each agent's put back within its actor's bounds on its own cycle (padded greens
+        stay 0)."""
+        noise = torch.randn(greens.shape, generator=self.noise_generator, dtype=greens.dtype)
+        noise = (noise * self.target_noise_s).clamp(-self.target_noise_clip_s,
+                                                     self.target_noise_clip_s)
+        actors = self.actor_network.module
+        out = torch.zeros_like(greens)
+        for j, n in enumerate(actors.n_greens):
+            g = greens[..., j, :n]
+            out[..., j, :n] = actors.nearest_feasible(g + noise[..., j, :n], g, j)
+        return out
 
     def row_masks(self, td: TensorDictBase) -> tuple[torch.Tensor | None, torch.Tensor | None]:
         """(critic mask, actor mask), each [B, N] float or None (every row, every agent): the

@@ -170,6 +170,12 @@ class Actors(nn.Module):
         terms (deviation penalty, behaviour cloning), as TD3+BC's actions in [-1, 1]."""
         raise NotImplementedError
 
+    def nearest_feasible(self, greens: torch.Tensor, like: torch.Tensor, j: int) -> torch.Tensor:
+        """Agent j's greens [..., n_j] nearest to ``greens`` within its actor's bounds, on the
+        cycle of ``like`` [..., n_j] (greens the actor output): where the target policy's
+        smoothing noise (TD3) lands, so a noisy target action is still one the env runs."""
+        raise NotImplementedError
+
 
 def project_zero_sum_box(u: torch.Tensor, low: torch.Tensor, high: torch.Tensor,
                          total: torch.Tensor | float | None = None) -> torch.Tensor:
@@ -347,6 +353,17 @@ class BoundedActors(Actors):
         """delta for every green (the state-dependent band is base + plan step +- delta)."""
         return torch.full((self.n_greens[j],), self.delta_s, device=self.base.device)
 
+    def nearest_feasible(self, greens: torch.Tensor, like: torch.Tensor, j: int) -> torch.Tensor:
+        """Within the deviation bounds; ``"free"``: each green clipped on its own, otherwise
+        the projection onto the deviations that sum to ``like`` 's (the same cycle: the base
+        plan's, or the learned shared cycle's)."""
+        n = self.n_greens[j]
+        base, lo, hi = self.base[j, :n], self.dev_low[j, :n], self.dev_high[j, :n]
+        if self.projection == "free":
+            return base + torch.minimum(torch.maximum(greens - base, lo), hi)
+        total = (like - base).sum(-1, keepdim=True)
+        return base + project_zero_sum_box(greens - base, lo, hi, total)
+
 
 class UnboundedActors(Actors):
     """greens = lo + (hi - lo) * sigmoid(f(o)) over the plan bounds (the ablation's actor)."""
@@ -365,6 +382,11 @@ class UnboundedActors(Actors):
         """(hi - lo) / 2 per green (at least 1 s)."""
         n = self.n_greens[j]
         return ((self.high[j, :n] - self.low[j, :n]) / 2).clamp_min(1.0)
+
+    def nearest_feasible(self, greens: torch.Tensor, like: torch.Tensor, j: int) -> torch.Tensor:
+        """Each green clipped to its range (the cycle is free here, as the actor's is)."""
+        n = self.n_greens[j]
+        return torch.minimum(torch.maximum(greens, self.low[j, :n]), self.high[j, :n])
 
 
 def action_normalizer(n_agents: int, n_greens_max: int, action_scale_s: float | None = None,

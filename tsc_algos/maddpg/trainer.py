@@ -213,6 +213,16 @@ class OfflineConfig:
     """actor updates over which the actors' learning rates (the plan and cycle steps' included)
     fall from their values to 0 along a half cosine, lr * (1 + cos(pi t / T)) / 2 after t actor
     updates, after which the actors stay as they are and the critics go on (0: constant rates)"""
+    target_noise_s: float = 0.0
+    """TD3's target policy smoothing: std (s) of the Gaussian noise added to each green of the
+    target actors' action in the critics' target, the noisy greens put back within the actor's
+    bounds on the same cycle (0: off, the paper's and MADDPG's target)"""
+    target_noise_clip_s: float = 0.0
+    """clip (s) of that noise per green (0: 2.5 x target_noise_s, TD3's 0.5 for 0.2)"""
+    policy_delay: int = 1
+    """critic updates per actor update (TD3's delayed policy updates: the actors and the
+    target networks are stepped every policy_delay-th update after the critic warm-up; 1:
+    every update)"""
     mask_last_greens: bool = True
     """drop the observation's last greens from the networks' inputs (see last_greens_mask)"""
     torch_threads: int = 1
@@ -249,11 +259,15 @@ class OfflineConfig:
         if not is_count(self.critic_ensemble, 1):
             raise ValueError(f"critic_ensemble={self.critic_ensemble!r}; expected an integer "
                              ">= 1 (critics per agent)")
+        if not is_count(self.policy_delay, 1):
+            raise ValueError(f"policy_delay={self.policy_delay!r}; expected an integer >= 1 "
+                             "(critic updates per actor update)")
         if not is_count(self.actor_lr_decay, 0):
             raise ValueError(f"actor_lr_decay={self.actor_lr_decay!r}; expected an integer >= 0 "
                              "(actor updates; 0: constant learning rates)")
         for name in ("deviation_penalty", "bc_weight", "critic_warmup", "src_near_s",
-                     "plan_step_s", "lr_plan_step", "cycle_step_s"):
+                     "plan_step_s", "lr_plan_step", "cycle_step_s", "target_noise_s",
+                     "target_noise_clip_s"):
             if getattr(self, name) < 0:
                 raise ValueError(f"{name}={getattr(self, name)}; expected >= 0")
         self.components = tuple(self.components)
@@ -511,7 +525,10 @@ class OfflineTrainer:
                                                          if bounded else 0.0),
                                       bc_weight=cfg.bc_weight, actor_rows=cfg.actor_rows,
                                       actor_others=cfg.actor_others,
-                                      discount=cfg.discount)
+                                      discount=cfg.discount,
+                                      target_noise_s=cfg.target_noise_s,
+                                      target_noise_clip_s=cfg.target_noise_clip_s or None,
+                                      noise_generator=self.gen)
         self.loss.set_keys(reward=self.reward_key)
         self.updater = SoftUpdate(self.loss, tau=cfg.tau)
         actor_params = dict(self.loss.actor_network_params.items(True, True))
@@ -625,18 +642,23 @@ class OfflineTrainer:
         losses = self.loss(batch)
         # one backward for both: loss_value reaches only the critics (targets carry no
         # gradient), the actor terms only the actors (their critic parameters are detached).
-        # During the critic warm-up the actor terms are left out and the actors not stepped.
-        warm = self.state.iteration < cfg.critic_warmup
+        # During the critic warm-up, and between delayed actor updates (policy_delay), the
+        # actor terms are left out and the actors not stepped; with a delay the target
+        # networks follow on the actors' updates only (TD3).
+        t = self.state.iteration - cfg.critic_warmup
+        warm = t < 0
+        act = not warm and t % cfg.policy_delay == 0
         self.opt_critic.zero_grad()
         self.opt_actor.zero_grad()
         total = sum(v for k, v in losses.items() if k.startswith("loss_")
-                    and not (warm and k in self.loss.ACTOR_LOSSES))
+                    and (act or k not in self.loss.ACTOR_LOSSES))
         total.backward()
         self.opt_critic.step()
-        if not warm:
-            self._set_actor_lrs(self.state.iteration - cfg.critic_warmup)
+        if act:
+            self._set_actor_lrs(t)
             self.opt_actor.step()
-        self.updater.step()
+        if act or warm:
+            self.updater.step()
         self.state.iteration += 1
         out.update({k: float(v.detach()) for k, v in losses.items() if k.startswith("loss_")})
         return out
