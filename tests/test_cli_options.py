@@ -50,10 +50,14 @@ def test_every_field_has_an_option_with_its_docstring(command):
 
 
 def test_per_command_defaults_that_differ_on_purpose():
-    """tsc pipeline trains longer with three components and gamma 0.8 (the best measured on
-    arterial5's validation seeds); train-offline keeps the paper's four and gamma 0.9."""
-    assert PipelineConfig().iterations == 6000 and OfflineConfig().iterations == 5000
+    """tsc pipeline trains with three components, gamma 0.8 and TD3's smoothing and delay (the
+    best measured on arterial5's validation seeds); train-offline keeps the paper's four,
+    gamma 0.9 and MADDPG's plain target."""
+    assert PipelineConfig().iterations == OfflineConfig().iterations == 5000
     assert PipelineConfig().gamma == 0.8 and OfflineConfig().gamma == 0.9
+    stage2 = PipelineConfig().offline_config()
+    assert (stage2.target_noise_s, stage2.policy_delay) == (3.0, 2)
+    assert (OfflineConfig().target_noise_s, OfflineConfig().policy_delay) == (0.0, 1)
     assert PipelineConfig().components == ("bounded", "ba", "src")
     assert OfflineConfig().components == ("bounded", "ba", "src", "tv")
     assert PipelineConfig().budget == NESConfig().budget == 600

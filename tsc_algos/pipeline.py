@@ -76,10 +76,11 @@ class PipelineConfig:
     """metric stage 1 minimizes (tsc nes --fitness; RESCO maps such as cologne8: delay_s)"""
     budget: int = NESConfig.budget
     """NES simulator queries (stage 1)"""
-    iterations: int = 6000
-    """offline gradient steps (stage 2; tsc train-offline's default is 5000). With gamma 0.8
-    the validation seeds still gain from 3000 to 6000 updates (docs/offline.md, "A shorter
-    horizon and longer training"); the checkpoint shipped is chosen on them"""
+    iterations: int = 5000
+    """offline gradient steps (stage 2; tsc train-offline's default is 5000 too). With TD3's
+    smoothing and delay the validation seeds are lowest at 5000 updates (docs/offline.md,
+    "TD3's target smoothing and delayed actor updates"); the checkpoint shipped is chosen on
+    them"""
     eval_every: int = OfflineConfig.eval_every
     """offline gradient steps between evaluated checkpoints"""
     components: tuple[str, ...] = ("bounded", "ba", "src")
@@ -99,6 +100,13 @@ class PipelineConfig:
     critic_ensemble: int = 2
     """critics per agent, their minimum in targets and actor (tsc train-offline's default is 1;
     2 is the best measured on arterial5's validation seeds, docs/offline.md)"""
+    target_noise_s: float = 3.0
+    """stage 2's target policy smoothing, std (s) per green (TD3's; 0: off, tsc
+    train-offline's default; 3 s, 0.2 delta as TD3's 0.2, is the best measured on arterial5's
+    validation seeds, docs/offline.md, "TD3's target smoothing and delayed actor updates")"""
+    policy_delay: int = 2
+    """critic updates per actor (and target) update in stage 2 (TD3's delay; tsc
+    train-offline's default is 1)"""
     torch_threads: int = 2
     """torch intra-op threads of stage 2's training (nothing else runs then; tsc
     train-offline's default is 1, for runs side by side; 2 is 1.8x faster on 2 cores,
@@ -190,6 +198,8 @@ class PipelineConfig:
                              critic_ensemble=self.critic_ensemble,
                              cycle_step_s=self.cycle_step_s, lr_plan_step=self.lr_plan_step,
                              discount=self.discount, gamma=self.gamma,
+                             target_noise_s=self.target_noise_s,
+                             policy_delay=self.policy_delay,
                              torch_threads=self.torch_threads)
 
 

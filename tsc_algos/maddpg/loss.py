@@ -353,14 +353,25 @@ class OfflineMADDPGLoss(LossModule):
             return x.mean()
         return (x * mask).sum() / mask.sum().clamp_min(1.0)
 
+    def value_losses(self, tensordict: TensorDictBase) -> TensorDict:
+        """The critics' terms alone (``loss_value``, ``pred_value``, ``target_value``): what an
+        update that leaves the actors out needs (a critic warm-up, a delayed actor update),
+        without computing the actor's objective."""
+        obs = tensordict.get(self.tensor_keys.observation)
+        act = tensordict.get(self.tensor_keys.action)
+        m_critic = self.row_masks(tensordict)[0]
+        y = self.targets(tensordict)
+        q_members = self.q_members(obs, act)                                  # [B, N, K]
+        loss_value = self._mean(((q_members - y.unsqueeze(-1)) ** 2).mean(-1), m_critic)
+        return TensorDict({"loss_value": loss_value,
+                           "pred_value": q_members.amin(-1).detach().mean(),
+                           "target_value": y.mean()}, batch_size=[])
+
     def forward(self, tensordict: TensorDictBase) -> TensorDict:
         obs = tensordict.get(self.tensor_keys.observation)
         act = tensordict.get(self.tensor_keys.action)
-        m_critic, m_actor = self.row_masks(tensordict)
-        y = self.targets(tensordict)
-        q_members = self.q_members(obs, act)                                  # [B, N, K]
-        q = q_members.amin(-1)
-        loss_value = self._mean(((q_members - y.unsqueeze(-1)) ** 2).mean(-1), m_critic)
+        m_actor = self.row_masks(tensordict)[1]
+        value = self.value_losses(tensordict)
 
         # actor: agent i's own action from its policy, the others' from the dataset (or, with
         # actor_others="policy", from theirs); agent i's Q by its critic
@@ -378,11 +389,11 @@ class OfflineMADDPGLoss(LossModule):
                 joint = torch.where(own, greens.unsqueeze(0), act.unsqueeze(0))  # [N, B, N, P]
                 q_dev = self.value_network.each_agent(obs, joint)             # [B, N]
         loss_actor = -self._mean(q_dev, m_actor)
-        out = {"pred_value": q.detach().mean(), "target_value": y.mean()}
+        out = {"pred_value": value["pred_value"], "target_value": value["target_value"]}
         if self.bc_weight:  # TD3+BC: Q normalized by its batch mean magnitude (no gradient)
             loss_actor = loss_actor / self._mean(q_dev.detach().abs(), m_actor).clamp_min(1e-6)
             out["loss_bc"] = self.bc_weight * self.per_state_deviation(mine, act, m_actor)
-        out.update(loss_actor=loss_actor, loss_value=loss_value)
+        out.update(loss_actor=loss_actor, loss_value=value["loss_value"])
         if self.mean_deviation_weight:
             out["loss_mean_deviation"] = self.mean_deviation_weight * self.mean_deviation(mine)
         if self.deviation_penalty:

@@ -398,6 +398,7 @@ class OfflineTrainer:
         self._build_modules()
         self._build_losses()
         self.state = TrainState()
+        self._actor_logs: dict[str, float] = {}  # the last actor update's terms, for the log
         self._resume()
 
     # -- 1. data -----------------------------------------------------------------------------
@@ -639,15 +640,16 @@ class OfflineTrainer:
             lt.backward()
             self.opt_tv.step()
             out["loss_truncated_value"] = float(lt.detach())
-        losses = self.loss(batch)
         # one backward for both: loss_value reaches only the critics (targets carry no
         # gradient), the actor terms only the actors (their critic parameters are detached).
-        # During the critic warm-up, and between delayed actor updates (policy_delay), the
-        # actor terms are left out and the actors not stepped; with a delay the target
+        # During the critic warm-up the actor terms are left out (computed, for the log) and
+        # the actors not stepped. Between delayed actor updates (policy_delay) only the
+        # critics' terms are computed (the log keeps the last actor update's), and the target
         # networks follow on the actors' updates only (TD3).
         t = self.state.iteration - cfg.critic_warmup
         warm = t < 0
         act = not warm and t % cfg.policy_delay == 0
+        losses = self.loss(batch) if act or warm else self.loss.value_losses(batch)
         self.opt_critic.zero_grad()
         self.opt_actor.zero_grad()
         total = sum(v for k, v in losses.items() if k.startswith("loss_")
@@ -660,7 +662,10 @@ class OfflineTrainer:
         if act or warm:
             self.updater.step()
         self.state.iteration += 1
-        out.update({k: float(v.detach()) for k, v in losses.items() if k.startswith("loss_")})
+        logs = {k: float(v.detach()) for k, v in losses.items() if k.startswith("loss_")}
+        if act or warm:
+            self._actor_logs = {k: v for k, v in logs.items() if k in self.loss.ACTOR_LOSSES}
+        out.update(self._actor_logs | logs)
         return out
 
     def actor_lr_factor(self, t: int) -> float:
