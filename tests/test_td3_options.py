@@ -186,3 +186,26 @@ def test_default_td3_options_draw_no_noise_and_step_every_update(noisy_dataset, 
         trainer.step()
         assert not same(actor, snapshot(loss.actor_network_params))
         assert not same(target, snapshot(loss.target_actor_network_params))
+
+
+def test_value_losses_are_the_full_losses_critic_terms(noisy_dataset, tmp_path):
+    """A delayed update computes ``value_losses`` only: the same critic terms as the full loss
+    on the same batch (and the same noise), without the actor's."""
+    root, sc = noisy_dataset
+    cfg = OfflineConfig(components=("bounded", "ba", "src"), iterations=2, eval_every=2,
+                        batch_size=8, bounded_projection="exact", target_noise_s=2.0,
+                        scenario=sc.name)
+    trainer = OfflineTrainer(root, sc.current_plan(), cfg, tmp_path / "m")
+    batch = trainer.replay.sample()
+    state = trainer.gen.get_state()
+    full = trainer.loss(batch)
+    trainer.gen.set_state(state)
+    value = trainer.loss.value_losses(batch)
+    terms = ("loss_value", "pred_value", "target_value")
+    assert set(value.keys()) == set(terms)
+    for k in terms:
+        torch.testing.assert_close(value[k], full[k], rtol=0, atol=0)
+    trainer.gen.set_state(state)
+    trainer.loss.target_noise_s = 0.0
+    assert not torch.equal(trainer.loss.value_losses(batch)["target_value"],
+                           full["target_value"])
