@@ -95,7 +95,8 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
     # with the pipeline's defaults: the exact projection, delta 15 s
     assert policy.actors.projection == "exact" and policy.actors.delta_s == 15.0
     assert ("delta 15 s (exact projection, critic on deviation, 2 critic(s) per agent, "
-            "shared-cycle step up to 8 s, time discount, gamma 0.8)"
+            "shared-cycle step up to 8 s, TD3's target smoothing 3 s, an actor update every 2 "
+            "updates, time discount, gamma 0.8)"
             in report)
     # the fixed plan the chosen controller amounts to, over the training data's states
     transitions, _ = OfflineDataset.open(out / "data").load()

@@ -267,6 +267,10 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
              f"{list(components)}, delta {cfg.delta_s:g} s ({cfg.bounded_projection} projection, "
              f"critic on {cfg.critic_action}, {cfg.critic_ensemble} critic(s) per agent"
              + (f", shared-cycle step up to {cfg.cycle_step_s:g} s" if cfg.cycle_step_s else "")
+             + (f", TD3's target smoothing {cfg.target_noise_s:g} s" if cfg.target_noise_s
+                else "")
+             + (f", an actor update every {cfg.policy_delay} updates" if cfg.policy_delay > 1
+                else "")
              + f", {cfg.discount} discount, gamma {cfg.gamma:g}), "
              f"{iterations} iterations"
              + (f", the ensemble of {cfg.members} members (training seeds "
