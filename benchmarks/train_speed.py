@@ -7,7 +7,9 @@ Writes ``benchmarks/results/train_speed.json`` atomically. Each configuration ru
 ``--threads`` torch intra-op threads (default: 1 and 2; the trainer's default is 1, see
 ``OfflineConfig.torch_threads``; ``tsc pipeline`` trains on 2). The configurations: tsc
 train-offline's full method and two reductions, and the pipeline's stage 2 (exact projection,
-deviation critic input, two critics per agent, delta 10 s).
+deviation critic input, two critics per agent, delta 15 s, the learned cycle step, the time
+discount, TD3's target smoothing and delayed actor updates: every stage-2 setting of
+``PipelineConfig``), and the same without the smoothing and the delay.
 """
 
 from __future__ import annotations
@@ -23,9 +25,14 @@ from tsc_algos.maddpg import OfflineConfig, OfflineTrainer
 from tsc_algos.pipeline import PipelineConfig
 from tsc_env.plan import SignalPlan
 
-# tsc pipeline's stage-2 settings: the configuration the demo trains
-PIPELINE = {k: getattr(PipelineConfig(), k)
-            for k in ("delta_s", "bounded_projection", "critic_action", "critic_ensemble")}
+# tsc pipeline's stage-2 settings: the configuration the demo trains (every OfflineConfig field
+# but those of the run itself)
+RUN_FIELDS = ("components", "iterations", "eval_every", "seed", "eval_seeds", "scenario",
+              "torch_threads", "batch_size")
+PIPELINE = {k: v for k, v in vars(PipelineConfig().offline_config()).items()
+            if k not in RUN_FIELDS}
+# the same without TD3's target smoothing and delayed actor updates (before 2026-12-21 evening)
+PIPELINE_NO_TD3 = PIPELINE | {"target_noise_s": 0.0, "policy_delay": 1}
 
 
 def main() -> int:
@@ -44,8 +51,11 @@ def main() -> int:
     configs += [(f"bounded,ba,src, {args.threads[0]} thread(s)", ("bounded", "ba", "src"),
                  args.threads[0], {}),
                 (f"plain, {args.threads[0]} thread(s)", (), args.threads[0], {})]
-    configs += [(f"pipeline (bounded,ba,src, exact, 2 critics), {t} thread(s)",
-                 ("bounded", "ba", "src"), t, PIPELINE) for t in args.threads]
+    configs += [(f"pipeline (bounded,ba,src, exact, 2 critics, TD3 smoothing and delay), "
+                 f"{t} thread(s)", tuple(PipelineConfig().components), t, PIPELINE)
+                for t in args.threads]
+    configs += [(f"pipeline without smoothing and delay, {args.threads[-1]} thread(s)",
+                 tuple(PipelineConfig().components), args.threads[-1], PIPELINE_NO_TD3)]
     for name, comps, threads, extra in configs:
         with tempfile.TemporaryDirectory() as tmp:
             cfg = OfflineConfig(components=comps, iterations=args.iterations + 10,
