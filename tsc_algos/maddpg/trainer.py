@@ -222,7 +222,7 @@ class OfflineConfig:
     policy_delay: int = 1
     """critic updates per actor update (TD3's delayed policy updates: the actors and the
     target networks are stepped every policy_delay-th update after the critic warm-up; 1:
-    every update)"""
+    every update; actor_lr_decay's schedule still counts every update after the warm-up)"""
     mask_last_greens: bool = True
     """drop the observation's last greens from the networks' inputs (see last_greens_mask)"""
     torch_threads: int = 1
