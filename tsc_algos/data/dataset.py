@@ -32,7 +32,7 @@ import torch
 from tensordict import TensorDict
 
 from tsc_algos.data.spec import DatasetError, DatasetSpec, is_count
-from tsc_algos.data.tables import check_tables
+from tsc_algos.data.tables import check_tables, with_switch_delays
 from tsc_env.util import atomic_write_text, short_repr
 
 
@@ -185,6 +185,7 @@ class OfflineDataset:
             raise DatasetError(f"chunk {chunk_id!r} of {self.root} lacks field {err}") from None
         if not shapes_ok:
             raise DatasetError(f"chunk {chunk_id!r} has shapes that do not match metadata.json")
+        tr = with_switch_delays(tr)
         check_tables(self.spec, tr, st, f"chunk {chunk_id!r} of {self.root}")
         return tr, st, info
 

@@ -18,6 +18,11 @@ key                                 shape      meaning
 ("agents", "action")                [T, N, P]  executed greens, seconds
 ("agents", "base_action")           [T, N, P]  greens of the plan the action was drawn around
 ("agents", "phase_mask")            [T, N, P]  True for real greens
+("agents", "switch_delay_s")        [T, N]     seconds from the cycle's start (the decision) to
+                                               the start of the agent's greens: its own next
+                                               cycle start (0 when cycles start together;
+                                               with offsets, the tail of its running cycle
+                                               comes first)
 ("next", "agents", "observation")   [T, N, D]  observation at the next cycle boundary
 ("next", "agents", "reward")        [T, N, 1]  local reward r_j of the cycle
 ("next", "reward")                  [T, 1]     global reward r_g
@@ -77,6 +82,8 @@ def episode_to_tensordicts(spec: DatasetSpec, cycles: list[dict], base_greens: M
                                  (T, len(A), P)).copy()
     r_loc = np.array([[c["infos"][a]["reward_local"] for a in A] for c in cycles], np.float32)
     r_glob = np.array([c["infos"][A[0]]["reward_global"] for c in cycles], np.float32)
+    delay = np.array([[c["infos"][a]["switch_s"] - c["infos"][a]["time_s"] for a in A]
+                      for c in cycles], np.int64)
     lengths = [len(c["infos"][A[0]]["trace"]["duration_s"]) for c in cycles]
     starts = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int64)
     # the steps table
@@ -98,6 +105,7 @@ def episode_to_tensordicts(spec: DatasetSpec, cycles: list[dict], base_greens: M
             "action": torch.from_numpy(tr["action"]),
             "base_action": torch.from_numpy(tr["base"]),
             "phase_mask": torch.from_numpy(np.broadcast_to(_mask(n_pg, P), (T, len(A), P)).copy()),
+            "switch_delay_s": torch.from_numpy(delay),
         }, batch_size=[T, len(A)]),
         "next": TensorDict({
             "agents": TensorDict({
@@ -129,6 +137,15 @@ def episode_to_tensordicts(spec: DatasetSpec, cycles: list[dict], base_greens: M
     return transitions, steps
 
 
+def with_switch_delays(tr: TensorDict) -> TensorDict:
+    """``tr`` with ``("agents", "switch_delay_s")`` = 0 where it lacks the field (tables recorded
+    before it existed, all from plans whose cycles start together, where 0 is exact)."""
+    if ("agents", "switch_delay_s") not in tr.keys(include_nested=True):
+        tr = tr.clone()  # a loaded chunk is memory-mapped and locked
+        tr["agents", "switch_delay_s"] = torch.zeros(tr["agents"].batch_size, dtype=torch.int64)
+    return tr
+
+
 def check_tables(spec: DatasetSpec, tr: TensorDict, st: TensorDict, where: str) -> None:
     """Refuse tables whose numbers cannot have come from an episode, naming the field:
     NaN/inf, masks that disagree with ``spec`` (``metadata.json``), executed greens that are not
@@ -156,6 +173,10 @@ def check_tables(spec: DatasetSpec, tr: TensorDict, st: TensorDict, where: str) 
                 raise DatasetError(f"{where}: field {key} holds a green shorter than 1 s")
         if not bool((tr["cycle_s"] > 0).all()):
             raise DatasetError(f"{where}: field ('cycle_s',) holds a non-positive cycle")
+        delay = tr["agents", "switch_delay_s"]
+        if bool((delay < 0).any()):
+            raise DatasetError(f"{where}: field ('agents', 'switch_delay_s') holds a negative "
+                               "delay")
         start, length = tr["trace", "start"], tr["trace", "length"]
         expected = torch.cat([torch.zeros(1, dtype=length.dtype), length.cumsum(0)[:-1]])
         if bool((length < 1).any()) or not torch.equal(start, expected) or \

@@ -131,9 +131,15 @@ class BatchAugmentation(Transform):
     first green shortened together) or ``"per_agent"`` (while any is; the rows also get
     ``("agents", "augment_valid")`` [N] bool: True for the agents whose first green the row
     shortens, whose losses the row may enter; the others' action is their remaining schedule).
-    The remaining schedule counts what each green has run *in the trace*, so it is exact for
-    data whose cycles start together (NES's offset-free shared cycle); with offsets a green
-    already running when the trace starts is counted from the trace's start.
+    Offsets: an intersection whose greens start ``("agents", "switch_delay_s")`` seconds after
+    the cycle's start (its own next cycle start) runs the tail of its previous cycle first.
+    A shift k is then valid for it while its greens have not started (``k delta_s`` at most its
+    delay: its action is unchanged, the tail is not part of it) or while they have and it is
+    still in their first green, which is shortened by the seconds it has run,
+    ``k delta_s - delay``: the remaining schedule, exactly what the env runs from that state.
+    With every delay 0 this is the rule above. ``per_agent`` mode reads the remaining schedule
+    from the trace's sampling steps, which is exact only when cycles start together: it refuses
+    data with a delay.
     """
 
     MODES = ("joint", "per_agent")
@@ -171,12 +177,35 @@ class BatchAugmentation(Transform):
             run[s] = np.where(first[s], run[s + 1] + 1, 0)
         return run if per_agent else run[:, 0]
 
+    @staticmethod
+    def switch_delays(transitions: TensorDictBase) -> np.ndarray:
+        """[T, N] seconds from each cycle's start to each agent's greens' start (0 for tables
+        without the field: recorded from cycles that start together)."""
+        key = ("agents", "switch_delay_s")
+        if key in transitions.keys(include_nested=True):
+            return transitions[key].reshape(transitions.batch_size[0], -1).numpy().astype(np.int64)
+        return np.zeros(transitions["agents", "action"].shape[:2], np.int64)
+
     def _runs(self, transitions: TensorDictBase, steps: TensorDictBase) -> np.ndarray:
-        """[T, N]: each agent's first-green run from its cycle's start, capped at the cycle's
-        length (joint mode: the same for all, every agent's shortest)."""
+        """[T, N]: per agent, how many shifts k = 0, 1, ... from its cycle's start are valid in
+        a row (class docstring), capped at the cycle's length (joint mode: the same for all,
+        every agent's shortest). Without offsets: its first-green run from the cycle's start.
+        With a delay, the steps before its greens start are valid (its action is unchanged),
+        then its first-green run from the first sampling step at or after their start."""
         start = transitions["trace", "start"].reshape(-1).numpy()
         length = transitions["trace", "length"].reshape(-1).numpy()
-        run = self.first_green_run(steps, per_agent=True)[start]          # [T, N]
+        delay = self.switch_delays(transitions)                            # [T, N]
+        if self.mode == "per_agent" and delay.any():
+            raise ValueError("batch augmentation mode='per_agent' reads the remaining schedule "
+                             "from the trace, exact only when cycles start together; this data "
+                             "has intersections whose greens start after the cycle's start "
+                             "(offsets): use mode='joint'")
+        first = -(-delay // int(self.delta_s))                             # [T, N] step index
+        table = self.first_green_run(steps, per_agent=True)                # [S + 1, N]
+        rows = np.minimum(start[:, None] + first, table.shape[0] - 1)
+        inside = first < length[:, None]
+        run = first + np.where(inside, np.take_along_axis(table, rows, 0)
+                               if rows.size else rows, 0)                  # [T, N]
         if self.mode == "joint":
             run = np.repeat(run.min(-1, keepdims=True), run.shape[1], axis=1)
         return np.minimum(run, length[:, None])
@@ -249,8 +278,10 @@ class BatchAugmentation(Transform):
         rows["agents", "observation"] = steps["agents", "observation"][s]
         valid = runs[t_idx] > k[:, None]                                     # first green to k
         act = rows["agents", "action"].clone()
-        act[..., 0] = torch.where(valid, act[..., 0] - (k[:, None] * d).to(act.dtype),
-                                  act[..., 0])
+        # the seconds each agent's greens have run by step k (0 before they start)
+        ran_s = (k[:, None] * d - torch.as_tensor(self.switch_delays(transitions))[t_idx]
+                 ).clamp_min(0)
+        act[..., 0] = torch.where(valid, act[..., 0] - ran_s.to(act.dtype), act[..., 0])
         if per_agent and not bool(valid.all()):
             codes = steps["agents", "green"].long()[rows_of]                 # [T, K, N]
             codes = torch.where(inside[..., None], codes, -1)
