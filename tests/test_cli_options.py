@@ -46,7 +46,7 @@ def test_every_field_has_an_option_with_its_docstring(command):
         expected = RENAMED.get((command, f.name), "--" + f.name.replace("_", "-"))
         assert expected in action.option_strings
         assert f.name in docs, f"{cls.__name__}.{f.name} has no docstring"
-        assert action.help == docs[f.name].replace("%", "%%")
+        assert action.help == docs[f.name].replace("%", "%%") + " (default: %(default)s)"
 
 
 def test_per_command_defaults_that_differ_on_purpose():

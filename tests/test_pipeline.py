@@ -1,9 +1,11 @@
 """The whole two-stage pipeline end to end on a tiny user model (minutes become seconds), with
-exploration episodes; its table's "NES plan" and "offline MADDPG" rows are independent
-evaluations of what it wrote."""
+exploration episodes; its table's "stage-1 plan" and "offline MADDPG" rows are independent
+evaluations of what it wrote, and it ships the offline controller only where it beat the plan on
+the validation seeds."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -20,6 +22,7 @@ from tsc_env.scenarios import get_scenario
 
 EVAL_SEEDS = (10_000, 10_001, 10_002)  # the pipeline's held-out seeds (its default)
 VALIDATION_SEEDS = (20_000, 20_001, 20_002)  # its checkpoints' seeds (its default)
+STAGE1 = "stage-1 plan (CMA-ES with offsets)"  # the default preset's stage 1
 
 
 def plan_episode(sc, plan, seed) -> dict:
@@ -53,11 +56,17 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
                  "--eval-every", "2", "--explore-episodes", "2", "--workers", "2",
                  "--out", str(out)]) == 0
     report = (out / "report.md").read_text()
-    for name in ("current", "NES plan", "offline MADDPG", "webster", "actuated"):
-        assert f"| {name} |" in report
-    assert len(list((out / "nes" / "dataset" / "chunks").iterdir())) == 20
-    # the offline stage trained on the NES queries and the two exploration episodes
-    assert len(list((out / "data" / "chunks").iterdir())) == 20 + 2
+    for name in ("current plan", STAGE1, "offline MADDPG", "webster", "actuated"):
+        assert f"| {name} " in report
+    assert ("Preset: **default**, with budget=20, iterations=4, eval_every=2, "
+            "explore_episodes=2." in report)
+    queries = json.loads((out / "summary.json").read_text())["nes"]["queries"]
+    assert 0 < queries <= 20  # whole CMA-ES generations within the budget
+    assert f"Stage 1: CMA-ES with offsets, {queries} queries (budget 20" in report
+    assert "Baselines: webster, max-pressure, actuated." in report
+    assert len(list((out / "nes" / "dataset" / "chunks").iterdir())) == queries
+    # the offline stage trained on the stage-1 queries and the two exploration episodes
+    assert len(list((out / "data" / "chunks").iterdir())) == queries + 2
     assert "2 exploration episodes (noise 8.0 s, plan shift 8.0 s, cycle shift 10.0 s)" in report
     infos = [OfflineDataset.open(out / "explore").chunk_info(c)
              for c in OfflineDataset.open(out / "explore").chunk_ids()]
@@ -67,7 +76,7 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
     nes_cycle = SignalPlan.load(out / "nes" / "plan.json").shared_cycle_s
     chosen_cycle = load_policy(out / "marl" / "chosen.pt").base_plan.shared_cycle_s
     assert abs(chosen_cycle - nes_cycle) <= 8
-    assert f"runs a {chosen_cycle} s shared cycle (the NES plan's: {nes_cycle} s" in report
+    assert f"runs a {chosen_cycle} s shared cycle (the stage-1 plan's: {nes_cycle} s" in report
     curve = json.loads((out / "marl" / "curve.json").read_text())
     assert [r["iteration"] for r in curve] == [2, 4]
     assert all(r["waiting_time_s"] > 0 for r in curve)  # evaluated in separate processes
@@ -75,8 +84,20 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
     # the shipped controller is the checkpoint best on the validation seeds, a copy of it
     best = min(curve, key=lambda r: (r["waiting_time_s"], r["iteration"]))
     assert (out / "marl" / "chosen.pt").read_bytes() == Path(best["policy"]).read_bytes()
-    assert f"- iteration {best['iteration']}: {best['waiting_time_s']:.2f} s (chosen)" in report
+    assert f"- update {best['iteration']}: {best['waiting_time_s']:.2f} s (chosen)" in report
     assert f"validation seeds {list(VALIDATION_SEEDS)}" in report
+    # shipped: the controller only if it beat the stage-1 plan on the validation seeds
+    shipped = json.loads((out / "shipped.json").read_text())
+    sc = get_scenario(scenario)
+    plan_val = np.mean([plan_episode(sc, SignalPlan.load(out / "nes" / "plan.json"), s)
+                        ["waiting_time_s"] for s in VALIDATION_SEEDS])
+    assert shipped["plan_validation"] == pytest.approx(plan_val, rel=1e-9)
+    assert shipped["policy_validation"] == best["waiting_time_s"]
+    ships_policy = best["waiting_time_s"] < plan_val
+    assert shipped["kind"] == ("policy" if ships_policy else "plan")
+    marked = "offline MADDPG" if ships_policy else STAGE1
+    assert f"| {marked} **(shipped)** |" in report
+    assert ("no checkpoint beat the plan, so the plan is shipped" in report) != ships_policy
     assert "Pipeline report" in capsys.readouterr().out
     summary = json.loads((out / "summary.json").read_text())
     assert_run_environment(summary)
@@ -104,7 +125,7 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
     assert fixed == mean_plan(policy, transitions["agents", "observation"])
     assert "| offline MADDPG's mean plan (fixed time) |" in report
     assert f"{scenario}|plan:{out / 'marl' / 'mean_plan.json'}|{EVAL_SEEDS[0]}" in episodes
-    rows = {"NES plan": [], "offline MADDPG": [], "current": []}
+    rows = {STAGE1: [], "offline MADDPG": [], "current plan": []}
     moved = False
     nes_c = f"plan:{out / 'nes' / 'plan.json'}"
     marl_c = f"policy:{out / 'marl' / 'chosen.pt'}"
@@ -118,14 +139,14 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
     for seed in EVAL_SEEDS:
         want = plan_episode(sc, nes_plan, seed)
         assert row(nes_c, seed) == tagged(nes_c, seed, want)
-        rows["NES plan"].append(want)
+        rows[STAGE1].append(want)
         got, raw = policy_episode(sc, policy, seed)
         assert row(marl_c, seed) == tagged(marl_c, seed, got)
         rows["offline MADDPG"].append(got)
         moved |= any(np.any(act[a] != np.asarray(nes_plan[a].greens_s, np.float32))
                      for act in raw for a in act)
-        rows["current"].append(plan_episode(sc, None, seed))
-        assert row("current", seed) == tagged("current", seed, rows["current"][-1])
+        rows["current plan"].append(plan_episode(sc, None, seed))
+        assert row("current", seed) == tagged("current", seed, rows["current plan"][-1])
     # the actors ran (their requests are not the NES plan's greens; after 4 iterations they
     # are within half a second of them, so the executed, rounded greens may be the plan's)
     assert moved
@@ -134,8 +155,8 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
     assert np.mean(val) == pytest.approx(best["waiting_time_s"], rel=1e-9)
     for name, runs in rows.items():
         w = np.array([r["waiting_time_s"] for r in runs])
-        line = next(ln for ln in report.splitlines() if ln.startswith(f"| {name} |"))
-        assert line.startswith(f"| {name} | {w.mean():.2f} ± "), (line, w)
+        line = next(ln for ln in report.splitlines() if ln.startswith(f"| {name} "))
+        assert line.split(" | ")[1].startswith(f"{w.mean():.2f} ± "), (line, w)
 
 
 def test_pipeline_with_members_ships_the_ensemble_chosen_on_validation(short_user_model,
@@ -168,7 +189,7 @@ def test_pipeline_with_members_ships_the_ensemble_chosen_on_validation(short_use
     assert np.mean(val) == pytest.approx(best["waiting_time_s"], rel=1e-9)
     report = (out / "report.md").read_text()
     assert "the ensemble of 2 members (training seeds [0, 1000])" in report
-    assert f"- iteration {best['iteration']}: {best['waiting_time_s']:.2f} s (chosen)" in report
+    assert f"- update {best['iteration']}: {best['waiting_time_s']:.2f} s (chosen)" in report
     # run again: every stage resumes (members trained, ensembles evaluated), the same choice
     shipped = (marl / "chosen.pt").read_bytes()
     assert main(["pipeline", "--scenario", scenario, "--budget", "20", "--iterations", "4",
@@ -218,3 +239,46 @@ def test_bad_exploration_settings_are_refused_before_any_stage_runs(field_, bad,
     with pytest.raises(ValueError, match=field_):  # nothing written: NES never started
         run_pipeline("arterial5", tmp_path / "p", **{field_: bad})
     assert not (tmp_path / "p").exists()
+
+
+def test_presets_are_the_shipped_recipe_and_the_papers_method():
+    """``default`` is ``PipelineConfig()`` (CMA-ES with offsets, exploration, the shipped
+    stage 2); ``paper`` is NES on one shared cycle and ``tsc train-offline``'s (the paper's)
+    stage 2 from the NES queries alone; the report names the nearest preset and what differs."""
+    from tsc_algos.maddpg.trainer import OfflineConfig
+    from tsc_algos.pipeline import PRESETS, PipelineConfig, describe_preset, preset_config
+
+    assert PRESETS["default"] == PipelineConfig()
+    assert (PipelineConfig().method, PipelineConfig().offsets) == ("cmaes", True)
+    paper = PRESETS["paper"]
+    assert (paper.method, paper.offsets, paper.explore_episodes) == ("nes", False, 0)
+    stage2, defaults = paper.offline_config(), OfflineConfig()
+    for name in ("components", "delta_s", "bounded_projection", "critic_action",
+                 "critic_ensemble", "target_noise_s", "policy_delay", "cycle_step_s",
+                 "discount", "gamma", "iterations", "mean_deviation_weight"):
+        assert getattr(stage2, name) == getattr(defaults, name), name
+    assert describe_preset(PipelineConfig()) == ("default", {})
+    assert describe_preset(preset_config("paper", delta_s=7.0)) == ("paper", {"delta_s": 7.0})
+    assert describe_preset(PipelineConfig(method="nes", offsets=False)) == (
+        "default", {"method": "nes", "offsets": False})
+    with pytest.raises(ValueError, match=r"preset='fast'; valid: \['default', 'paper'\]"):
+        preset_config("fast")
+
+
+def test_cli_preset_sets_the_defaults_and_options_override_it():
+    from tsc_algos.cli import parse_args
+    from tsc_algos.config_cli import config_from_args
+    from tsc_algos.pipeline import PRESETS, PipelineConfig
+
+    def config(*argv):
+        return config_from_args(PipelineConfig, parse_args(["pipeline", *argv]))
+
+    assert config() == PRESETS["default"]
+    assert config("--preset", "paper") == PRESETS["paper"]
+    got = config("--preset", "paper", "--delta-s", "7", "--explore-episodes", "3")
+    assert got == dataclasses.replace(PRESETS["paper"], delta_s=7.0, explore_episodes=3)
+    # today's recipe on the paper's search: NES, then the shipped stage 2
+    assert config("--method", "nes", "--no-offsets") == dataclasses.replace(
+        PRESETS["default"], method="nes", offsets=False)
+    with pytest.raises(SystemExit):
+        parse_args(["pipeline", "--preset", "fast"])

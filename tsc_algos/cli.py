@@ -276,11 +276,15 @@ ALGORITHM_COMMANDS = ("nes", "search", "train-offline", "pipeline")
 """Commands whose options are generated from config dataclasses (modules that import torch)."""
 
 
-def build_parser(commands: Collection[str] | None = None) -> argparse.ArgumentParser:
+def build_parser(commands: Collection[str] | None = None,
+                 pipeline_preset: str = "default") -> argparse.ArgumentParser:
     """The ``tsc`` parser. The options of the algorithm commands are generated from their config
     dataclasses (:mod:`tsc_algos.config_cli`: each default written once, in the dataclass), so
     building them imports torch: they are added for ``commands`` only (default: all), and
-    :func:`main` asks for the command it runs, so that ``tsc scenarios`` never imports torch."""
+    :func:`main` asks for the command it runs, so that ``tsc scenarios`` never imports torch.
+    ``pipeline_preset``: the preset whose values are ``tsc pipeline``'s defaults (``--preset``;
+    :func:`main` reads it first, so ``--help`` shows that preset's values and every option
+    given beside it overrides it)."""
     options = set(ALGORITHM_COMMANDS if commands is None else commands)
     parser = argparse.ArgumentParser(prog="tsc", description="Traffic-signal control over SUMO.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -360,10 +364,17 @@ def build_parser(commands: Collection[str] | None = None) -> argparse.ArgumentPa
 
     p = sub.add_parser("pipeline", help="NES -> dataset -> offline MADDPG -> evaluation report")
     if "pipeline" in options:
-        from tsc_algos.pipeline import PipelineConfig
+        from tsc_algos.pipeline import PRESETS, PipelineConfig
 
         p.add_argument("--scenario", default="arterial5")
-        add_config_options(p, PipelineConfig)
+        p.add_argument("--preset", choices=sorted(PRESETS), default=pipeline_preset,
+                       help="named settings, every option below defaults to the preset's: "
+                            "'default' (CMA-ES with offsets, then the shipped offline recipe) "
+                            "or 'paper' (the paper's NES, then its MADDPG)")
+        if pipeline_preset not in PRESETS:
+            raise SystemExit(f"tsc pipeline: error: --preset {pipeline_preset!r}; valid: "
+                             f"{sorted(PRESETS)}")
+        add_config_options(p, PipelineConfig, defaults=PRESETS[pipeline_preset])
         p.add_argument("--workers", type=int, default=None)
         p.add_argument("--out", default="runs/pipeline")
     p.set_defaults(func=cmd_pipeline)
@@ -433,9 +444,21 @@ def _add_search_parser(sub, name: str, options: Collection[str], method: str, ou
     p.set_defaults(func=cmd_nes)
 
 
+def parse_args(argv: Sequence[str]) -> argparse.Namespace:
+    """``argv`` parsed by the parser of its command only; for ``tsc pipeline`` the options'
+    defaults are those of its ``--preset`` (read first)."""
+    argv = list(argv)
+    preset = "default"
+    if argv[:1] == ["pipeline"]:
+        pre = argparse.ArgumentParser(add_help=False)
+        pre.add_argument("--preset", default="default")
+        preset = pre.parse_known_args(argv[1:])[0].preset
+    return build_parser(argv[:1], pipeline_preset=preset).parse_args(argv)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    args = build_parser(argv[:1]).parse_args(argv)
+    args = parse_args(argv)
     try:
         return args.func(args)
     except (ValueError, FileNotFoundError, RuntimeError, ModuleNotFoundError) as exc:

@@ -57,11 +57,12 @@ def _default(f: dataclasses.Field):
 
 def add_config_options(parser: argparse.ArgumentParser, cls: type, *,
                        names: Mapping[str, str] | None = None,
-                       exclude: Iterable[str] = ()) -> list[str]:
+                       exclude: Iterable[str] = (), defaults: object | None = None) -> list[str]:
     """Add one option per field of dataclass ``cls`` (except ``exclude``) to ``parser``.
 
     ``names`` maps a field to its option when that is not ``--field-name`` (``{"delta_s":
-    "--delta"}``). Returns the fields added, in order.
+    "--delta"}``). ``defaults``: an instance of ``cls`` whose values are the options' defaults
+    (a preset; default: the class's own). Returns the fields added, in order.
     """
     names = dict(names or {})
     docs = field_docs(cls)
@@ -72,9 +73,10 @@ def add_config_options(parser: argparse.ArgumentParser, cls: type, *,
         if f.name in skip:
             continue
         option = names.get(f.name, "--" + f.name.replace("_", "-"))
-        default = _default(f)
+        default = getattr(defaults, f.name) if defaults is not None else _default(f)
+        helptext = docs.get(f.name, "").replace("%", "%%")
         kwargs: dict = {"dest": f.name, "metavar": option.lstrip("-").replace("-", "_").upper(),
-                        "help": docs.get(f.name, "").replace("%", "%%") or None}
+                        "help": (helptext + " " if helptext else "") + "(default: %(default)s)"}
         hint = hints[f.name]
         if hint is bool:
             del kwargs["metavar"]

@@ -1,29 +1,34 @@
-"""The full two-stage pipeline: NES (recording every query) -> offline MADDPG -> evaluation.
+"""The full two-stage pipeline: the best fixed plan, then an offline controller around it.
 
 ``tsc pipeline --scenario arterial5 --out runs/pipeline`` runs, each stage resumable in its folder:
 
-1. ``nes/``: NES on the current plan (``--budget`` queries), the dataset of all queries;
-   with ``--explore-episodes K`` (default 100; 0: none) also ``explore/`` (K episodes of the
-   NES plan with per-cycle zero-sum noise, std ``--explore-noise-s``, default 8 s, each
-   episode's plan shifted by a zero-sum ``--explore-shift-s``, default 8 s) and
-   ``data/`` (both datasets merged);
-2. ``marl/``: offline MADDPG with the chosen components, from that data only, around the NES
-   plan. Every checkpoint is evaluated on the *validation* seeds (in separate worker processes)
-   and the best one is shipped as ``marl/chosen.pt``: the held-out seeds only ever see the one
-   controller chosen without them (``--validation-seeds``). The defaults are the best
-   variant measured on arterial5's validation seeds (docs/offline.md, "Wide exploration and a
-   wider bound", "A critic ensemble", "Counting a cycle for its seconds" and "A shorter
-   horizon and longer training"): exact zero-sum projection, the critic on deviation / delta,
-   two critics per agent (their minimum), delta 15 s, a learned shared-cycle step of up to
-   8 s, each cycle counted for its seconds in the critics' discount, gamma 0.8, 6000 updates;
-   ``marl/mean_plan.json`` is the fixed-time plan that controller amounts to (its mean greens
-   over the training data's states, :func:`tsc_algos.maddpg.mean_plan`). With ``--members K``
-   (default 1) K runs are trained (``marl/member{k}``) and each checkpoint is their ensemble
-   (``marl/ensemble{K}/``), chosen on the validation seeds the same way;
-3. ``bench/``: current plan, NES plan, the chosen controller, its mean plan, and baselines on
-   held-out seeds;
-4. ``report.md``: the table and the figures, and what it ran with (``summary.json`` holds the
-   same ``versions`` and ``machine``, :mod:`tsc_env.versions`).
+1. ``nes/``: stage 1, the plan search, every query recorded (``nes/dataset``). By default
+   CMA-ES over the greens, the shared cycle and one offset per intersection after the first
+   (on maps whose intersections run their own cycles, each its own cycle: the search's
+   ``cycle='auto'``), the best plan the project has measured; ``--preset paper``: the paper's
+   NES on one shared cycle. Then ``explore/`` (``--explore-episodes``, default 100): episodes
+   of the stage-1 plan with per-cycle zero-sum noise, each with its own zero-sum plan shift and
+   shared cycle, and ``data/`` (both datasets merged);
+2. ``marl/``: offline MADDPG from that data only, around the stage-1 plan (its offsets kept:
+   batch augmentation and the exported policy are exact for cycles that do not start
+   together). Every checkpoint is evaluated on the *validation* seeds (worker processes), as
+   is the stage-1 plan; the best checkpoint is ``marl/chosen.pt``, and it is shipped only if
+   it beats the plan there: otherwise the pipeline ships the plan and says so
+   (``shipped.json``). The held-out seeds only ever see controllers chosen without them.
+   ``marl/mean_plan.json`` is the fixed-time plan the chosen controller amounts to (its mean
+   greens over the training data's states, :func:`tsc_algos.maddpg.mean_plan`). With
+   ``--members K`` (default 1) K runs are trained (``marl/member{k}``) and each checkpoint is
+   their ensemble (``marl/ensemble{K}/``);
+3. ``bench/``: the current plan, the stage-1 plan, the chosen controller, its mean plan and the
+   baselines on the held-out seeds;
+4. ``report.md``: the preset and every setting that differs from it, the table with the
+   shipped controller marked, the checkpoints' validation curve, and what it ran with
+   (``summary.json`` holds the same and ``versions`` / ``machine``, :mod:`tsc_env.versions`).
+
+Presets (:data:`PRESETS`, ``--preset``): ``default``, the recipe above with the settings chosen on
+arterial5's validation seeds (docs/offline.md); ``paper``, the paper's method as published (NES
+on one shared cycle, then offline MADDPG with the paper's four components and settings, no
+exploration episodes). Every option given beside ``--preset`` overrides that preset's value.
 """
 
 from __future__ import annotations
@@ -31,9 +36,12 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+
+import numpy as np
 
 from tsc_algos.data import OfflineDataset, explore
 from tsc_algos.maddpg.policy import export_ensemble, load_policy, mean_plan
@@ -51,6 +59,7 @@ from tsc_algos.nes.run import run_nes
 from tsc_algos.nes.trainer import FITNESS_METRICS, METHODS, NESConfig
 from tsc_env.bench import run_bench
 from tsc_env.plan import SignalPlan
+from tsc_env.rollout import process_map, run_controller
 from tsc_env.scenarios import get_scenario
 from tsc_env.seeds import HELDOUT_SEEDS, VALIDATION_SEEDS
 from tsc_env.util import atomic_write_bytes, atomic_write_text
@@ -59,23 +68,25 @@ from tsc_env.versions import run_environment
 
 @dataclass
 class PipelineConfig:
-    """Settings of the two stages; the defaults are ``tsc pipeline``'s (its options are generated
-    from these fields, each docstring the option's help; :mod:`tsc_algos.config_cli`).
+    """Settings of the two stages; the defaults are ``tsc pipeline``'s, the ``default`` preset
+    (its options are generated from these fields, each docstring the option's help;
+    :mod:`tsc_algos.config_cli`; :data:`PRESETS` has the others).
 
     Every other NES and offline setting is :class:`NESConfig`'s and :class:`OfflineConfig`'s
     default. Where the pipeline's default differs from the stage's own (``iterations``,
     ``components``), the field says so; the others are read from the stage's config.
     """
 
-    method: str = field(default="nes", metadata={"choices": METHODS})
-    """stage 1's plan search: 'nes' (the paper's, the default here) or 'cmaes' (tsc nes
-    --method; a better plan on arterial5, docs/nes.md)"""
-    offsets: bool = False
-    """stage 1 searches the offsets too (method cmaes only)"""
+    method: str = field(default="cmaes", metadata={"choices": METHODS})
+    """stage 1's plan search: 'cmaes' (CMA-ES, the best plan measured, docs/nes.md) or 'nes'
+    (the paper's NES, --preset paper)"""
+    offsets: bool = True
+    """stage 1 searches one offset per intersection after the first too (method cmaes only;
+    --no-offsets keeps the current plan's)"""
     fitness: str = field(default=NESConfig.fitness, metadata={"choices": FITNESS_METRICS})
     """metric stage 1 minimizes (tsc nes --fitness; RESCO maps such as cologne8: delay_s)"""
     budget: int = NESConfig.budget
-    """NES simulator queries (stage 1)"""
+    """simulator queries of stage 1's search"""
     iterations: int = 5000
     """offline gradient steps (stage 2; tsc train-offline's default is 5000 too). With TD3's
     smoothing and delay the validation seeds are lowest at 5000 updates (docs/offline.md,
@@ -203,50 +214,164 @@ class PipelineConfig:
                              torch_threads=self.torch_threads)
 
 
+def _paper_preset() -> PipelineConfig:
+    """The paper's method as published: its NES on one shared cycle (no offsets), then offline
+    MADDPG with its four components and settings (:class:`OfflineConfig`'s defaults, those of
+    ``tsc train-offline``) from the NES queries alone."""
+    paper = OfflineConfig()
+    stage2 = ("components", "iterations", "delta_s", "bounded_projection", "critic_action",
+              "critic_ensemble", "target_noise_s", "policy_delay", "cycle_step_s",
+              "lr_plan_step", "discount", "gamma", "mean_deviation_weight")
+    return PipelineConfig(method="nes", offsets=False, explore_episodes=0,
+                          **{name: getattr(paper, name) for name in stage2})
+
+
+PRESETS: dict[str, PipelineConfig] = {"default": PipelineConfig(), "paper": _paper_preset()}
+"""The pipeline's named settings (``tsc pipeline --preset NAME``): ``default`` (the shipped
+recipe, ``PipelineConfig()``) and ``paper`` (the paper's method, :func:`_paper_preset`)."""
+
+
+def preset_config(name: str, **settings) -> PipelineConfig:
+    """The preset ``name`` with ``settings`` (:class:`PipelineConfig` fields) replaced."""
+    if name not in PRESETS:
+        raise ValueError(f"preset={name!r}; valid: {sorted(PRESETS)}")
+    return dataclasses.replace(PRESETS[name], **settings)
+
+
+def describe_preset(cfg: PipelineConfig) -> tuple[str, dict]:
+    """The preset ``cfg`` is closest to (fewest differing fields; ``default`` on a tie) and the
+    fields where it differs, ``{field: value}``: what the report names the settings by."""
+    def diff(preset: PipelineConfig) -> dict:
+        return {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cfg)
+                if getattr(cfg, f.name) != getattr(preset, f.name)}
+    name = min(PRESETS, key=lambda n: (len(diff(PRESETS[n])), n != "default"))
+    return name, diff(PRESETS[name])
+
+
+class _Eta:
+    """Rate and time left of a stage, from the work done since its first report (a resumed
+    stage counts only what it does now)."""
+
+    def __init__(self, total: float):
+        self.total, self.start, self.done0 = float(total), None, 0.0
+
+    def __call__(self, done: float) -> str:
+        now = time.monotonic()
+        if self.start is None:
+            self.start, self.done0 = now, float(done)
+            return "ETA after the next step"
+        rate = (done - self.done0) / max(now - self.start, 1e-9)
+        if rate <= 0:
+            return "ETA unknown"
+        return f"ETA {_minutes((self.total - done) / rate)}"
+
+
+def _minutes(seconds: float) -> str:
+    seconds = max(0, round(seconds))
+    return f"{seconds // 60} min {seconds % 60:02d} s"
+
+
+def stage1_name(cfg: PipelineConfig | NESConfig) -> str:
+    """What stage 1 is, for the progress lines and the report."""
+    if cfg.method == "nes":
+        return "NES (the paper's)"
+    return "CMA-ES with offsets" if cfg.offsets else "CMA-ES"
+
+
+def _evaluate_plan(scenario: str, plan_path: str, seed: int) -> dict[str, float]:
+    """One episode of a fixed plan (a worker's task), as the checkpoints are evaluated."""
+    return run_controller(scenario, f"plan:{plan_path}", seed, emissions=False).metrics.to_dict()
+
+
+def validate_plan(scenario: str, plan_path: str | Path, seeds: tuple[int, ...], out: Path,
+                  workers: int = 2) -> dict[str, float]:
+    """The plan's mean of each curve metric on ``seeds`` (worker processes), kept in ``out``
+    (a JSON file; reused when it holds the same plan and seeds)."""
+    text = Path(plan_path).read_text()
+    if out.exists():
+        done = json.loads(out.read_text())
+        if done.get("plan") == json.loads(text) and done.get("seeds") == list(seeds):
+            return done["metrics"]
+    runs = process_map(_evaluate_plan, [(scenario, str(plan_path), s) for s in seeds],
+                       min(workers, len(seeds)))
+    metrics = {m: float(np.mean([r[m] for r in runs])) for m in CURVE_METRICS}
+    out.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out, json.dumps({"plan": json.loads(text), "seeds": list(seeds),
+                                       "metrics": metrics}, indent=1))
+    return metrics
+
+
 def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | None = None, *,
                  workers: int | None = None, progress: Callable[[str], None] | None = None,
                  **settings) -> dict:
     """Run (or resume) the pipeline into ``out_dir``; ``settings`` are :class:`PipelineConfig`
-    fields that override ``config`` (default: ``PipelineConfig()``)."""
+    fields that override ``config`` (default: ``PipelineConfig()``, the ``default`` preset)."""
     cfg = dataclasses.replace(config or PipelineConfig(), **settings)
     budget, iterations, baselines = cfg.budget, cfg.iterations, cfg.baselines
     components, seed, eval_seeds = cfg.components, cfg.seed, cfg.eval_seeds
     say = progress or (lambda msg: None)
     out = Path(out_dir)
     sc = get_scenario(scenario)
-    say(f"stage 1: {'NES' if cfg.method == 'nes' else 'CMA-ES'}, {budget} queries")
+    preset, changes = describe_preset(cfg)
+    say(f"preset {preset}" + (f" with {_settings(changes)}" if changes else ""))
+    search = stage1_name(cfg)
+    say(f"stage 1: {search}, {budget} queries")
     nes_cfg = NESConfig(method=cfg.method, offsets=cfg.offsets, budget=budget, seed=seed,
                         eval_seeds=tuple(eval_seeds), fitness=cfg.fitness)
+    eta = _Eta(budget)
     nes = run_nes(sc, out / "nes", nes_cfg, workers=workers,
-                  on_generation=lambda r: say(f"NES generation {r['generation']}: "
-                                              f"{r['queries']} queries"))
-    nes_plan = SignalPlan.load(out / "nes" / "plan.json")
+                  on_generation=lambda r: say(f"  generation {r['generation']}: "
+                                              f"{r['queries']}/{budget} queries, "
+                                              f"{eta(r['queries'])}"))
+    plan_path = out / "nes" / "plan.json"
+    nes_plan = SignalPlan.load(plan_path)
     data_dir = out / "nes" / "dataset"
     if cfg.explore_episodes:
-        say(f"stage 1b: {cfg.explore_episodes} exploration episodes around the NES plan "
+        say(f"stage 1b: {cfg.explore_episodes} exploration episodes around the stage-1 plan "
             f"(zero-sum {_exploration(cfg)})")
+        t0 = time.monotonic()
         extra = explore(str(out / "explore"), sc, nes_plan, cfg.explore_episodes,
                         cfg.explore_noise_s, workers=workers, shift_s=cfg.explore_shift_s,
                         cycle_shift_s=cfg.explore_cycle_shift_s)
         data_dir = out / "data"
         OfflineDataset.merge(data_dir, [OfflineDataset.open(out / "nes" / "dataset"), extra])
+        say(f"  {cfg.explore_episodes} episodes in {_minutes(time.monotonic() - t0)}")
 
-    say(f"stage 2: offline MADDPG ({','.join(components) or 'plain'}), {iterations} iterations")
+    say(f"stage 2: offline MADDPG ({','.join(components) or 'plain'}), {iterations} updates "
+        f"x {cfg.members} member(s), checkpoints every {cfg.eval_every} on the validation "
+        f"seeds {list(cfg.validation_seeds)}")
     offline_cfg = cfg.offline_config(scenario)
     evaluate = process_evaluator(str(scenario), workers or 2)
+    train_eta = _Eta(iterations * cfg.members)
+
+    def on_update(done: int) -> None:
+        if done % max(iterations // 10, 1) == 0:
+            say(f"  update {done}/{iterations * cfg.members}, {train_eta(done)}")
+
     if cfg.members == 1:
         trainer = OfflineTrainer(data_dir, nes_plan, offline_cfg, out / "marl",
                                  evaluate_fn=evaluate)
-        curve = trainer.train(progress=lambda it, logs: None)
+        train_eta(trainer.state.iteration)
+        curve = trainer.train(progress=lambda it, logs: on_update(it))
     else:
         curve = _train_ensemble(data_dir, nes_plan, offline_cfg, cfg.members, out / "marl",
-                                evaluate, say)
+                                evaluate, say, on_update)
     chosen = choose_checkpoint(curve, cfg.fitness)
     policy_path = out / "marl" / "chosen.pt"
     atomic_write_bytes(policy_path, Path(chosen["policy"]).read_bytes())
     metric = _choice_metric(cfg.fitness)
-    say(f"chosen checkpoint: iteration {chosen['iteration']} ({metric} "
-        f"{chosen[metric]:.2f} on validation seeds {list(cfg.validation_seeds)})")
+    say(f"chosen checkpoint: update {chosen['iteration']} ({metric} "
+        f"{chosen[metric]:.2f} on the validation seeds {list(cfg.validation_seeds)})")
+    plan_val = validate_plan(str(scenario), plan_path, cfg.validation_seeds,
+                             out / "marl" / "plan_validation.json", workers or 2)
+    ships_policy = chosen[metric] < plan_val[metric]
+    shipped = {"controller": f"policy:{policy_path}" if ships_policy else f"plan:{plan_path}",
+               "kind": "policy" if ships_policy else "plan", "metric": metric,
+               "validation_seeds": list(cfg.validation_seeds),
+               "policy_validation": chosen[metric], "plan_validation": plan_val[metric]}
+    atomic_write_text(out / "shipped.json", json.dumps(shipped, indent=1))
+    say(f"shipped: the {'offline controller' if ships_policy else 'stage-1 plan'} (validation "
+        f"{metric}: controller {chosen[metric]:.2f}, plan {plan_val[metric]:.2f})")
     chosen_policy = load_policy(policy_path)
     chosen_cycle = chosen_policy.base_plan.shared_cycle_s
     # the fixed plan the chosen controller amounts to, over the training data's states
@@ -254,16 +379,20 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
     fixed_path = out / "marl" / "mean_plan.json"
     mean_plan(chosen_policy, transitions["agents", "observation"]).save(fixed_path)
 
-    say("stage 3: evaluation on held-out seeds")
-    controllers = ["current", f"plan:{out / 'nes' / 'plan.json'}",
-                   f"policy:{policy_path}", f"plan:{fixed_path}", *baselines]
+    say(f"stage 3: evaluation on the held-out seeds {list(eval_seeds)}")
+    controllers = ["current", f"plan:{plan_path}", f"policy:{policy_path}",
+                   f"plan:{fixed_path}", *baselines]
     bench = run_bench([str(scenario)], controllers, list(eval_seeds), out / "bench",
                       workers=workers)
-    names = {controllers[1]: "NES plan", controllers[2]: "offline MADDPG",
+    names = {controllers[0]: "current plan", controllers[1]: f"stage-1 plan ({search})",
+             controllers[2]: "offline MADDPG",
              controllers[3]: "offline MADDPG's mean plan (fixed time)"}
+    names[shipped["controller"]] += " **(shipped)**"
     lines = [f"# Pipeline report: {sc.name}", "",
-             f"{'NES' if cfg.method == 'nes' else 'CMA-ES'}: {nes['queries']} queries "
-             f"(budget {budget}, fitness {cfg.fitness}, seed {seed}); offline MADDPG: components "
+             f"Preset: **{preset}**" + (f", with {_settings(changes)}" if changes else "")
+             + ".", "",
+             f"Stage 1: {search}, {nes['queries']} queries (budget {budget}, fitness "
+             f"{cfg.fitness}, seed {seed}). Stage 2: offline MADDPG, components "
              f"{list(components)}, delta {cfg.delta_s:g} s ({cfg.bounded_projection} projection, "
              f"critic on {cfg.critic_action}, {cfg.critic_ensemble} critic(s) per agent"
              + (f", shared-cycle step up to {cfg.cycle_step_s:g} s" if cfg.cycle_step_s else "")
@@ -272,13 +401,19 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
              + (f", an actor update every {cfg.policy_delay} updates" if cfg.policy_delay > 1
                 else "")
              + f", {cfg.discount} discount, gamma {cfg.gamma:g}), "
-             f"{iterations} iterations"
+             f"{iterations} updates"
              + (f", the ensemble of {cfg.members} members (training seeds "
                 f"{[member_seed(seed, k) for k in range(cfg.members)]})"
                 if cfg.members > 1 else "")
-             + ", dataset = the NES queries"
+             + ", dataset = stage 1's queries"
              + (f" and {cfg.explore_episodes} exploration episodes ({_exploration(cfg)})."
-                if cfg.explore_episodes else " only."),
+                if cfg.explore_episodes else " only.")
+             + f" Baselines: {', '.join(baselines) or 'none'}.", "",
+             f"Shipped: the **{'offline controller' if ships_policy else 'stage-1 plan'}** ("
+             f"validation {metric} on seeds {list(cfg.validation_seeds)}: offline controller "
+             f"{chosen[metric]:.2f} s, stage-1 plan {plan_val[metric]:.2f} s"
+             + ("" if ships_policy else "; no checkpoint beat the plan, so the plan is shipped")
+             + ").", "",
              f"Held-out SUMO seeds {list(eval_seeds)}; mean ± std over seeds.", "",
              "| controller | waiting time (s) | delay (s) | travel time (s) |", "|---|---|---|---|"]
     for row in bench["rows"]:
@@ -288,14 +423,14 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
                      f"{row['travel_time_s']['mean']:.2f} |")
     lines += ["", f"Offline MADDPG checkpoints, mean {metric} on the validation seeds "
               f"{list(cfg.validation_seeds)} (the table's row is the one marked, chosen on "
-              "these):", ""]
-    lines += [f"- iteration {r['iteration']}: {r.get(metric, float('nan')):.2f} s"
+              f"these; the stage-1 plan: {plan_val[metric]:.2f} s):", ""]
+    lines += [f"- update {r['iteration']}: {r.get(metric, float('nan')):.2f} s"
               + (" (chosen)" if r["iteration"] == chosen["iteration"] else "")
               for r in curve]
     if cfg.cycle_step_s:
-        lines += ["", f"The chosen controller runs a {chosen_cycle} s shared cycle (the NES "
-                  f"plan's: {nes_plan.shared_cycle_s} s; learned, at most {cfg.cycle_step_s:g} s "
-                  "away)."]
+        lines += ["", f"The chosen controller runs a {chosen_cycle} s shared cycle (the "
+                  f"stage-1 plan's: {nes_plan.shared_cycle_s} s; learned, at most "
+                  f"{cfg.cycle_step_s:g} s away)."]
     lines += ["", "Offline MADDPG's mean plan: the chosen controller's mean greens over the "
               "training data's states as a fixed-time plan (`marl/mean_plan.json`; "
               "docs/offline.md).", "", "Figures: `nes/figures/*.png`, `bench/waiting_time.png`."]
@@ -304,10 +439,18 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
     lines += ["", f"Ran with: {', '.join(f'{k} {v}' for k, v in vers.items() if v is not None)}; "
               f"machine: {mach['platform']}, {mach['cpu_count']} CPUs."]
     atomic_write_text(out / "report.md", "\n".join(lines) + "\n")
-    summary = {"nes": nes, "curve": curve, "chosen_checkpoint": chosen,
+    summary = {"preset": preset, "changes": changes, "nes": nes, "curve": curve,
+               "chosen_checkpoint": chosen, "plan_validation": plan_val, "shipped": shipped,
                "mean_plan": str(fixed_path), "bench": bench, **env}
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1, default=str))
     return summary
+
+
+def _settings(changes: dict) -> str:
+    """``field=value`` list of the settings that differ from the preset."""
+    def fmt(v):
+        return ",".join(map(str, v)) if isinstance(v, tuple) else str(v)
+    return ", ".join(f"{k}={fmt(v)}" for k, v in changes.items())
 
 
 def member_seed(seed: int, k: int) -> int:
@@ -316,7 +459,8 @@ def member_seed(seed: int, k: int) -> int:
 
 
 def _train_ensemble(data_dir: Path, plan: SignalPlan, config: OfflineConfig, members: int,
-                    out: Path, evaluate: Callable, say: Callable[[str], None]) -> list[dict]:
+                    out: Path, evaluate: Callable, say: Callable[[str], None],
+                    on_update: Callable[[int], None] = lambda done: None) -> list[dict]:
     """Train ``members`` offline runs (``out/member{k}``, training seeds :func:`member_seed`),
     one after the other, then join their checkpoints of each iteration (those every member
     wrote) into an ensemble evaluated on ``config.eval_seeds``: the curve the checkpoint is
@@ -327,7 +471,8 @@ def _train_ensemble(data_dir: Path, plan: SignalPlan, config: OfflineConfig, mem
     for k in range(members):
         say(f"  member {k + 1} of {members} (training seed {member_seed(config.seed, k)})")
         cfg = dataclasses.replace(config, seed=member_seed(config.seed, k))
-        curve = OfflineTrainer(data_dir, plan, cfg, out / f"member{k}").train()
+        curve = OfflineTrainer(data_dir, plan, cfg, out / f"member{k}").train(
+            progress=lambda it, logs, k=k: on_update(k * config.iterations + it))
         runs.append({r["iteration"]: r["policy"] for r in curve})
     folder = out / f"ensemble{members}"
     folder.mkdir(parents=True, exist_ok=True)
