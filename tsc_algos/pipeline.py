@@ -325,6 +325,12 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
                                               f"{eta(r['queries'])}"))
     plan_path = out / "nes" / "plan.json"
     nes_plan = SignalPlan.load(plan_path)
+    if nes_plan.shared_cycle_s is None and (cfg.explore_cycle_shift_s or cfg.cycle_step_s):
+        # a map whose intersections run their own cycles (stage 1's own-cycle search) has no
+        # shared cycle to move: its exploration and controller keep each one's cycle
+        say(f"  the stage-1 plan runs its own cycle per intersection ({nes_plan.cycles_s}): "
+            "no shared-cycle shift in exploration or step in stage 2")
+        cfg = dataclasses.replace(cfg, explore_cycle_shift_s=0.0, cycle_step_s=0.0)
     data_dir = out / "nes" / "dataset"
     if cfg.explore_episodes:
         say(f"stage 1b: {cfg.explore_episodes} exploration episodes around the stage-1 plan "

@@ -18,6 +18,7 @@ import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
+from pathlib import Path
 
 import sumolib
 
@@ -152,8 +153,10 @@ def read_programs(
 def read_plan(net_file: str | os.PathLike, **kwargs) -> SignalPlan:
     """The current plan: the net's static programs as a :class:`~tsc_env.plan.SignalPlan`
     (keyword arguments as :func:`read_programs`: which lights, green-phase overrides, bounds,
-    ``align_to_s`` for the offsets)."""
-    return SignalPlan(tuple(read_programs(net_file, **kwargs)), {"source": str(net_file)})
+    ``align_to_s`` for the offsets). Its ``metadata["source"]`` is the net file's name, never
+    its folder: plans and policies written from it carry no machine's path."""
+    return SignalPlan(tuple(read_programs(net_file, **kwargs)),
+                      {"source": Path(net_file).name})
 
 
 def read_layouts(net_file: str | os.PathLike,
