@@ -113,9 +113,9 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
     nes_plan = SignalPlan.load(out / "nes" / "plan.json")
     policy = load_policy(out / "marl" / "chosen.pt")
     assert policy.base_plan == nes_plan  # offline MADDPG is bounded around the NES plan
-    # with the pipeline's defaults: the exact projection, delta 15 s
-    assert policy.actors.projection == "exact" and policy.actors.delta_s == 15.0
-    assert ("delta 15 s (exact projection, critic on deviation, 2 critic(s) per agent, "
+    # with the pipeline's defaults: the exact projection, delta 20 s
+    assert policy.actors.projection == "exact" and policy.actors.delta_s == 20.0
+    assert ("delta 20 s (exact projection, critic on deviation, 2 critic(s) per agent, "
             "shared-cycle step up to 8 s, TD3's target smoothing 3 s, an actor update every 2 "
             "updates, time discount, gamma 0.8)"
             in report)

@@ -99,9 +99,10 @@ class PipelineConfig:
     docs/offline.md (tsc train-offline's default is all four)"""
     mean_deviation_weight: float = OfflineConfig.mean_deviation_weight
     """weight of loss_mean_deviation (0: the paper's loss; docs/offline.md)"""
-    delta_s: float = 15.0
-    """bounded action's delta, seconds (tsc train-offline's default is 5; 15 s on exploration
-    data with a plan shift per episode is the best measured, docs/offline.md)"""
+    delta_s: float = 20.0
+    """bounded action's delta, seconds (tsc train-offline's default is 5; 20 s is the lowest
+    validation waiting measured around arterial5's CMA-ES plan with offsets, 15 s around its
+    NES plan; docs/offline.md, "The pipeline's stage 2")"""
     bounded_projection: str = field(default="exact",
                                     metadata={"choices": PROJECTIONS})
     """bounded actor's form (tsc train-offline's default is 'centered'; docs/offline.md)"""
