@@ -362,7 +362,8 @@ def build_parser(commands: Collection[str] | None = None,
     p.add_argument("--out", required=True, help="the ensemble's policy file")
     p.set_defaults(func=cmd_ensemble)
 
-    p = sub.add_parser("pipeline", help="NES -> dataset -> offline MADDPG -> evaluation report")
+    p = sub.add_parser("pipeline", help="plan search -> dataset -> offline MADDPG -> "
+                                        "evaluation report (--preset default or paper)")
     if "pipeline" in options:
         from tsc_algos.pipeline import PRESETS, PipelineConfig
 
