@@ -41,8 +41,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 from tsc_algos.data import OfflineDataset, explore
 from tsc_algos.maddpg.policy import export_ensemble, load_policy, mean_plan
 from tsc_algos.maddpg.trainer import (
@@ -59,7 +57,6 @@ from tsc_algos.nes.run import run_nes
 from tsc_algos.nes.trainer import FITNESS_METRICS, METHODS, NESConfig
 from tsc_env.bench import run_bench
 from tsc_env.plan import SignalPlan
-from tsc_env.rollout import process_map, run_controller
 from tsc_env.scenarios import get_scenario
 from tsc_env.seeds import HELDOUT_SEEDS, VALIDATION_SEEDS
 from tsc_env.util import atomic_write_bytes, atomic_write_text
@@ -279,11 +276,6 @@ def stage1_name(cfg: PipelineConfig | NESConfig) -> str:
     return "CMA-ES with offsets" if cfg.offsets else "CMA-ES"
 
 
-def _evaluate_plan(scenario: str, plan_path: str, seed: int) -> dict[str, float]:
-    """One episode of a fixed plan (a worker's task), as the checkpoints are evaluated."""
-    return run_controller(scenario, f"plan:{plan_path}", seed, emissions=False).metrics.to_dict()
-
-
 def validate_plan(scenario: str, plan_path: str | Path, seeds: tuple[int, ...], out: Path,
                   workers: int = 2) -> dict[str, float]:
     """The plan's mean of each curve metric on ``seeds`` (worker processes), kept in ``out``
@@ -293,9 +285,7 @@ def validate_plan(scenario: str, plan_path: str | Path, seeds: tuple[int, ...], 
         done = json.loads(out.read_text())
         if done.get("plan") == json.loads(text) and done.get("seeds") == list(seeds):
             return done["metrics"]
-    runs = process_map(_evaluate_plan, [(scenario, str(plan_path), s) for s in seeds],
-                       min(workers, len(seeds)))
-    metrics = {m: float(np.mean([r[m] for r in runs])) for m in CURVE_METRICS}
+    metrics = process_evaluator(scenario, workers, kind="plan")(str(plan_path), seeds)
     out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out, json.dumps({"plan": json.loads(text), "seeds": list(seeds),
                                        "metrics": metrics}, indent=1))

@@ -706,12 +706,11 @@ class OfflineTrainer:
         return self.state.curve
 
 
-def _evaluate_policy(scenario: str, policy_path: str, seed: int) -> dict[str, float]:
-    """The metrics of one episode of the exported policy, run around its base plan (its shared
-    cycle and warm-up plan), as ``tsc bench`` runs ``policy:PATH`` (without SUMO's emissions
-    device: the curve has no emission metrics, and SUMO runs ~20% faster)."""
-    return run_controller(scenario, f"policy:{policy_path}", seed,
-                          emissions=False).metrics.to_dict()
+def _evaluate_file(scenario: str, kind: str, path: str, seed: int) -> dict[str, float]:
+    """The metrics of one episode of ``kind:PATH`` (an exported policy, run around its base plan,
+    or a plan file), as ``tsc bench`` runs it (without SUMO's emissions device: the curve has no
+    emission metrics, and SUMO runs ~20% faster)."""
+    return run_controller(scenario, f"{kind}:{path}", seed, emissions=False).metrics.to_dict()
 
 
 CURVE_METRICS = ("waiting_time_s", "delay_s", "travel_time_s")
@@ -720,12 +719,12 @@ waiting, and RESCO's delay (which also counts the wait to enter the network) and
 so a checkpoint can be chosen on either metric."""
 
 
-def process_evaluator(scenario: str, workers: int = 2, metrics: Sequence[str] = CURVE_METRICS
-                      ) -> Callable[[str, Sequence[int]], dict[str, float]]:
-    """Evaluate exported policies in fresh worker processes (never in the training process):
-    each of ``metrics`` averaged over the seeds."""
-    def evaluate(policy_path: str, seeds: Sequence[int]) -> dict[str, float]:
-        runs = process_map(_evaluate_policy, [(scenario, policy_path, s) for s in seeds],
+def process_evaluator(scenario: str, workers: int = 2, metrics: Sequence[str] = CURVE_METRICS,
+                      kind: str = "policy") -> Callable[[str, Sequence[int]], dict[str, float]]:
+    """Evaluate exported policies (``kind="plan"``: plan files) in fresh worker processes (never
+    in the training process): each of ``metrics`` averaged over the seeds."""
+    def evaluate(path: str, seeds: Sequence[int]) -> dict[str, float]:
+        runs = process_map(_evaluate_file, [(scenario, kind, path, s) for s in seeds],
                            min(workers, len(seeds)))
         return {m: float(np.mean([r[m] for r in runs])) for m in metrics}
     return evaluate
