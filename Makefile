@@ -3,14 +3,20 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+TORCH_VERSION ?= 2.13.0
+# empty: pip's configured index; set it to PyTorch's CPU wheel index for the CPU-only build
+TORCH_INDEX_URL ?=
 
 .PHONY: setup demo test test-slow lint bench clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	# The CPU wheel of torch first: a plain requirement would pull a multi-GB CUDA build.
-	$(BIN)/pip install --quiet torch==2.13.0
+	# torch first, before the project's range could pull another build. Where pip is pointed
+	# at a local wheel directory (this project's machines) this is the CPU wheel; elsewhere on
+	# Linux pip's default index serves the CUDA build (several GB): give the CPU index with
+	# `make setup TORCH_INDEX_URL=...` (the README says which).
+	$(BIN)/pip install --quiet torch==$(TORCH_VERSION) $(if $(TORCH_INDEX_URL),--index-url $(TORCH_INDEX_URL))
 	# constraints.txt: the versions the docs' numbers were measured with
 	$(BIN)/pip install --quiet -e ".[all]" -c constraints.txt
 	touch $(STAMP)

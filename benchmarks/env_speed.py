@@ -45,7 +45,7 @@ arterial5 and >= 0.8 on the RESCO maps; ``env_trace`` at >= 0.7 everywhere.
 How to run (from the repository root; ``make bench`` does the same)::
 
     python benchmarks/env_speed.py                    # the four maps, seed 0, 3 repeats
-    python benchmarks/env_speed.py --scenarios cologne8 --repeats 5 --json /tmp/speed.json
+    python benchmarks/env_speed.py --scenarios cologne8 --repeats 5 --json runs/speed.json
     python benchmarks/env_speed.py --profile --scenarios cologne8   # cProfile, traces off
 
 It prints a table per map (mode, median and best wall s, median CPU s, sim-s per wall-s from the
@@ -61,7 +61,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
 import subprocess
 import sys
@@ -473,7 +472,6 @@ def main(argv: list[str] | None = None) -> int:
     report = {
         "benchmark": "env_speed",
         **facts,
-        "cwd": os.getcwd(),
         "seed": args.seed,
         "repeats": args.repeats,
         "targets": {"default": TARGETS, **TARGETS_BY_SCENARIO},

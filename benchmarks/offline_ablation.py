@@ -13,12 +13,17 @@ reference lines.
 
 A variant is ``NAME=COMPONENTS[;key=value...]``, components joined by ``+`` (empty for plain
 MADDPG), keys from :class:`tsc_algos.maddpg.OfflineConfig`, e.g.
-``full-d5=bounded+ba+src+tv;delta_s=5``.
+``full-d5=bounded+ba+src+tv;delta_s=5``; every other setting is ``--preset``'s
+(:data:`tsc_algos.maddpg.OFFLINE_PRESETS`: ``paper``, the default here, the paper's settings, so
+the default variants are the paper's ablation; ``default``, the shipped recipe, whose learned
+cycle step needs ``cycle_step_s=0`` in an unbounded variant).
 
 Resumable: each run's trainer resumes from its checkpoint, each evaluated (checkpoint, seed) is
 stored in the run's ``evals.json``; the summary ``ablation.json`` (atomic) and the figure are
-rewritten as runs finish. Validation vs reporting: choose settings on other seeds than the ones
-you report (``--eval-seeds``).
+rewritten as runs finish (``--json`` and ``--figure`` copy them elsewhere, e.g.
+``benchmarks/results/offline_ablation.json``). Choose settings on the validation seeds
+(``--eval-seeds 20000 20001 20002``, :data:`tsc_env.seeds.VALIDATION_SEEDS`) and report on the
+held-out seeds (the default).
 """
 
 from __future__ import annotations
@@ -29,7 +34,7 @@ import json
 import multiprocessing as mp
 import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import fields
+from dataclasses import fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -39,6 +44,8 @@ from tsc_env.seeds import HELDOUT_SEEDS
 from tsc_env.util import exit_with_parent
 
 COMPONENT_FLAGS = ("bounded", "ba", "src")
+# set by the variant's components and by the run itself, never by a variant's key=value
+FIXED_KEYS = {"components", "seed", "iterations", "eval_every"}
 
 
 def default_variants() -> list[str]:
@@ -50,21 +57,21 @@ def default_variants() -> list[str]:
     return out
 
 
-def parse_variant(text: str) -> tuple[str, dict]:
-    """``NAME=COMPONENTS[;k=v...]`` -> (name, OfflineConfig overrides)."""
-    from tsc_algos.maddpg import OfflineConfig
+def parse_variant(text: str, preset: str = "paper") -> tuple[str, dict]:
+    """``NAME=COMPONENTS[;k=v...]`` -> (name, overrides of ``OFFLINE_PRESETS[preset]``)."""
+    from tsc_algos.maddpg import OFFLINE_PRESETS, OfflineConfig
 
     if "=" not in text:
         raise ValueError(f"variant {text!r}: expected NAME=COMPONENTS[;key=value...]")
     name, rest = text.split("=", 1)
     comps, *pairs = rest.split(";")
     overrides: dict = {"components": tuple(c for c in comps.split("+") if c)}
-    types = {f.name: f.type for f in fields(OfflineConfig)}
+    valid = {f.name for f in fields(OfflineConfig)} - FIXED_KEYS
     for pair in pairs:
         k, _, v = pair.partition("=")
-        if k not in types or k in ("components", "seed", "eval_seeds", "scenario"):
+        if k not in valid:
             raise ValueError(f"variant {text!r}: unknown or fixed key {k!r}; valid: "
-                             f"{sorted(set(types) - {'components', 'seed', 'eval_seeds'})}")
+                             f"{sorted(valid)}")
         kind = type(getattr(OfflineConfig(), k))
         if kind is bool:  # bool("false") is True: spell the two values out
             if v.lower() not in ("true", "false"):
@@ -72,29 +79,26 @@ def parse_variant(text: str) -> tuple[str, dict]:
             overrides[k] = v.lower() == "true"
         else:
             overrides[k] = kind(v)
-    OfflineConfig(**overrides)  # validates the components now, before any work
+    replace(OFFLINE_PRESETS[preset], **overrides)  # validates the variant now, before any work
     return name, overrides
 
 
-def _train_and_evaluate(dataset: str, base_plan: str, run_dir: str, overrides: dict, seed: int,
-                        iterations: int, eval_every: int, eval_seeds: list[int],
-                        scenario: str) -> dict:
+def _train_and_evaluate(dataset: str, base_plan: str, run_dir: str, preset: str,
+                        overrides: dict, seed: int, iterations: int, eval_every: int,
+                        eval_seeds: list[int], scenario: str) -> dict:
     """One training run, then the simulator evaluation of each of its checkpoints by the
     library's checkpoint evaluator (:func:`tsc_algos.maddpg.trainer.process_evaluator`, one
     worker process: this job's share of ``--workers``)."""
-    import torch
-
-    from tsc_algos.maddpg import OfflineConfig, OfflineTrainer, process_evaluator
+    from tsc_algos.maddpg import OFFLINE_PRESETS, OfflineTrainer, process_evaluator
     from tsc_env.plan import SignalPlan
 
-    torch.set_num_threads(1)
-    cfg = OfflineConfig(**overrides, iterations=iterations, eval_every=eval_every, seed=seed,
-                        scenario=scenario)
+    cfg = replace(OFFLINE_PRESETS[preset], **overrides, iterations=iterations,
+                  eval_every=eval_every, seed=seed)
     out = Path(run_dir)
     curve_path = out / "curve.json"
     trained = json.loads(curve_path.read_text())[-1]["iteration"] if curve_path.exists() else 0
     if not (out / "policy.pt").exists() or trained < iterations:  # new, or extended
-        OfflineTrainer(dataset, SignalPlan.load(base_plan), cfg, out).train()
+        OfflineTrainer(dataset, SignalPlan.load(base_plan), cfg, out, torch_threads=1).train()
 
     evaluate = process_evaluator(scenario, 1)
     path = out / "evals.json"
@@ -162,6 +166,8 @@ def main() -> int:
     p.add_argument("--base-plan", required=True)
     p.add_argument("--out", default="runs/ablation")
     p.add_argument("--variants", nargs="+", default=None, help="NAME=COMPONENTS[;k=v...]")
+    p.add_argument("--preset", choices=("paper", "default"), default="paper",
+                   help="the settings a variant's key=value pairs override (default: paper)")
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="training seeds")
     p.add_argument("--iterations", type=int, default=1000)
     p.add_argument("--eval-every", type=int, default=250)
@@ -174,11 +180,12 @@ def main() -> int:
     p.add_argument("--figure", default=None, help="also save the figure here")
     args = p.parse_args()
 
-    variants = dict(parse_variant(v) for v in (args.variants or default_variants()))
+    variants = dict(parse_variant(v, args.preset) for v in (args.variants or default_variants()))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     summary_path = out / "ablation.json"
-    summary = {**stamp(), "eval_seeds": args.eval_seeds, "training_seeds": args.seeds,
+    summary = {**stamp(), "preset": args.preset, "eval_seeds": args.eval_seeds,
+               "training_seeds": args.seeds,
                "iterations": args.iterations, "eval_every": args.eval_every,
                "references": {}, "variants": {n: {"config": {k: list(v) if isinstance(v, tuple)
                                                             else v for k, v in o.items()},
@@ -203,9 +210,9 @@ def main() -> int:
         jobs = {}
         for (name, o), seed in itertools.product(variants.items(), args.seeds):
             run_dir = str(out / name.replace("/", "_") / f"seed{seed}")
-            jobs[pool.submit(_train_and_evaluate, args.dataset, args.base_plan, run_dir, o, seed,
-                             args.iterations, args.eval_every, args.eval_seeds,
-                             args.scenario)] = name
+            jobs[pool.submit(_train_and_evaluate, args.dataset, args.base_plan, run_dir,
+                             args.preset, o, seed, args.iterations, args.eval_every,
+                             args.eval_seeds, args.scenario)] = name
         for fut in as_completed(jobs):
             res = fut.result()
             runs = summary["variants"][jobs[fut]]["runs"]

@@ -1,10 +1,12 @@
 """A pipeline run's shipped artifacts, committed and re-checked with ``tsc bench`` on the held-out
-seeds: the numbers the README and docs/offline.md quote for ``tsc pipeline``.
+seeds: the numbers the README, docs/offline.md and docs/benchmarks.md quote for ``tsc pipeline``.
 
-    tsc pipeline --scenario arterial5 --out runs/pipeline-arterial5          # the run
-    python benchmarks/pipeline_results.py --run runs/pipeline-arterial5 \\
+    make demo                                                   # the run: runs/demo
+    python benchmarks/pipeline_results.py --scenario arterial5 --run runs/demo \\
         --artifacts benchmarks/results/artifacts/arterial5-pipeline \\
         --json benchmarks/results/pipeline_arterial5.json
+    python benchmarks/pipeline_results.py \\
+        --artifacts benchmarks/results/artifacts/arterial5-pipeline --json runs/recheck.json
 
 ``--run`` copies the run's stage-1 plan (``plan.json``, ``plan.add.xml`` for plain ``sumo -a``),
 its chosen controller (``policy.pt``) and what it shipped (``shipped.json``) into
@@ -52,9 +54,7 @@ def publish(run: Path, artifacts: Path) -> None:
     write_json(artifacts / "plan.json", plan)
     shutil.copyfile(run / "nes" / "plan.add.xml", artifacts / "plan.add.xml")
     payload = read_payload(run / "marl" / "chosen.pt")
-    for member in [payload, *payload.get("members", [])]:
-        member["base_plan"] = json.dumps(_net_name(json.loads(member["base_plan"])), indent=1)
-    payload.get("info", {}).pop("members", None)  # the members' run folders
+    payload["base_plan"] = json.dumps(_net_name(json.loads(payload["base_plan"])), indent=1)
     _save_payload(payload, artifacts / "policy.pt")
     torch.load(artifacts / "policy.pt", weights_only=True)  # a plain policy file still
     shipped = json.loads((run / "shipped.json").read_text())

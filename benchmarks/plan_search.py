@@ -6,21 +6,23 @@ intersection can run, then the exact per-intersection projection) and rounded to
 Each uses common random numbers within a generation (one SUMO seed per generation, a new seed each
 generation, never a held-out seed); a query is one full episode. The result of each run is
 evaluated on the held-out seeds. ``cmaes-offsets`` searches the offsets too (one per
-intersection after the first, circular; ``tsc nes --method cmaes --offsets``); ``nes-snes``,
-``nes-adam`` and ``nes-pairs20`` are the NES candidates of docs/nes.md (step-size adaptation,
-Adam, more pairs per generation); ``cmaes-tod-warm``
+intersection after the first, circular; ``tsc nes --method cmaes --offsets``); ``nes-pairs20``
+is the NES candidate of docs/nes.md with twice the pairs per generation; ``cmaes-tod-warm``
 searches a time-of-day schedule (``--periods`` equal periods, one plan each, in the same budget;
 ``tsc search --periods K``: half the budget on one plan for every period, then the periods
 apart), ``cmaes-tod`` the same with every period apart from the first query
 (``--period-warmup 0``), ``cmaes-tod-offsets`` the two-stage search with the offsets.
 
     python benchmarks/plan_search.py --methods nes cmaes cmaes-offsets random --seeds 0 1 2
-    python benchmarks/plan_search.py --methods nes-snes nes-adam nes-pairs20 --seeds 0
+    python benchmarks/plan_search.py --methods nes-pairs20 --seeds 0
     python benchmarks/plan_search.py --methods nes --fitness objective --seeds 0
     python benchmarks/plan_search.py --methods cmaes-tod-warm --seeds 0 1 2 --periods 3
 
 Writes ``benchmarks/results/plan_search.json`` (atomically) and prints a markdown table. Runs
-are resumable: a finished (method, seed) is read back from the JSON instead of rerun.
+are resumable: a finished (method, seed) is read back from the JSON instead of rerun. The JSON
+also holds runs of two NES variants whose options are removed (``nes-snes``: ``--sigma-lr``,
+``nes-adam``: ``--optimizer adam``); the table lists them as such, and they rerun at commit
+1b72e47.
 """
 
 from __future__ import annotations
@@ -69,23 +71,6 @@ def run_nes(base, evaluator, budget, seed, args, **overrides):
     plan = trainer.run()
     curve = [(r["queries"], r[f"mean_{cfg.fitness}"]) for r in trainer.state.history]
     return plan, curve
-
-
-def snes_sigma_lr(base: SignalPlan) -> float:
-    """SNES's default step-size learning rate, (3 + ln d) / (5 sqrt d), d = the plan's greens."""
-    d = sum(PlanGeometry.from_plan(base).n_greens)
-    return (3 + np.log(d)) / (5 * np.sqrt(d))
-
-
-def run_nes_snes(base, evaluator, budget, seed, args):
-    """NES with SNES-style adaptation of sigma (``tsc nes --sigma-lr``) at SNES's default rate."""
-    return run_nes(base, evaluator, budget, seed, args, sigma_lr=snes_sigma_lr(base))
-
-
-def run_nes_adam(base, evaluator, budget, seed, args):
-    """NES's estimate stepped by Adam (``tsc nes --optimizer adam --lr 1``): about 1 s per
-    green per generation while the estimate's sign holds (SGD's alpha 15 moves about 0.3 s)."""
-    return run_nes(base, evaluator, budget, seed, args, optimizer="adam", lr=1.0)
 
 
 def run_nes_pairs20(base, evaluator, budget, seed, args):
@@ -187,11 +172,14 @@ def describe(plan: SignalPlan | PlanSchedule) -> dict:
     return out
 
 
-METHODS = {"nes": run_nes, "nes-snes": run_nes_snes, "nes-adam": run_nes_adam,
-           "nes-pairs20": run_nes_pairs20, "cmaes": run_cmaes, "cmaes-offsets": run_cmaes_offsets,
+METHODS = {"nes": run_nes, "nes-pairs20": run_nes_pairs20, "cmaes": run_cmaes,
+           "cmaes-offsets": run_cmaes_offsets,
            "cmaes-tod": run_cmaes_tod, "cmaes-tod-warm": run_cmaes_tod_warm,
            "cmaes-tod-offsets": run_cmaes_tod_offsets,
            "random": run_random}
+# methods whose runs the JSON keeps but whose options are gone from the library: listed in the
+# table after the others, never rerun here (they ran at commit 1b72e47)
+REMOVED = {"nes-snes": "tsc nes --sigma-lr", "nes-adam": "tsc nes --optimizer adam"}
 
 
 def main() -> int:
@@ -265,9 +253,12 @@ def main() -> int:
             label += f", {len(run['periods'])} periods"
         if run.get("fitness", NESConfig.fitness) != NESConfig.fitness:
             label += f", fitness {run['fitness']}"
+        if run["method"] in REMOVED:
+            label += f" (`{REMOVED[run['method']]}`, removed; rerun at commit 1b72e47)"
         groups.setdefault(label, []).append(run)
-    for label, rows in sorted(groups.items(), key=lambda kv: list(METHODS).index(
-            kv[1][0]["method"])):
+    order = [*METHODS, *REMOVED]
+    for label, rows in sorted(groups.items(), key=lambda kv: order.index(kv[1][0]["method"])
+                              if kv[1][0]["method"] in order else len(order)):
         w = np.array([r["heldout"]["waiting_time_s"]["mean"] for r in rows])
         print(f"| {label} | {sorted(r['seed'] for r in rows)} | {w.mean():.2f} ± "
               f"{w.std():.2f} | {_versus(w.mean(), cur)} |")

@@ -1,23 +1,30 @@
 """Waiting time against camera-outage rate: fixed-time plans and the offline controller with and
 without its fixed-time fallback (docs/robustness.md).
 
-    python benchmarks/robustness.py --seeds 10000 10001 10002
+    python benchmarks/robustness.py                     # the shipped arterial5 controller
+    python benchmarks/robustness.py --seeds 10000 10001 10002 \\
+        --plan runs/pipeline-s1/nes/plan.json --out runs/robustness2 --workers 1 \\
+        --policy "runs/ablation/bounded+ba+src/seed0/policy.pt"   # docs/robustness.md's table
 
-Controllers: the scenario's current plan, the NES plan (``plan:NES``), the offline MADDPG
-controller (``policy:POLICY``, an agent whose observation is missing gets the base plan's greens)
-and the same without the fallback (``policy-nofallback:POLICY``, its actor acts on the env's
-filled observation). Faults: ``outage:RATE`` for each rate (random per-agent outages, geometric
-lengths of mean 3 cycles, see :mod:`tsc_env.faults`), every rate its own rows, same SUMO seeds
-(so the same traffic demand and, per rate, the same outages for controllers with the same cycle:
-the NES plan and the controller built around it; the current plan's 150-s cycle gives other
-cycles, which it does not read anyway).
+Controllers: the scenario's current plan, the base plan the controller falls back to
+(``plan:PLAN``; default: the policy's own base plan, written to ``--out``), the offline MADDPG
+controller (``policy:POLICY``, default the shipped
+``benchmarks/results/artifacts/arterial5-pipeline/policy.pt``; an agent whose observation is
+missing gets the base plan's greens) and the same without the fallback
+(``policy-nofallback:POLICY``, its actor acts on the env's filled observation). Faults:
+``outage:RATE`` for each rate (random per-agent outages, geometric lengths of mean 3 cycles, see
+:mod:`tsc_env.faults`), every rate its own rows, same SUMO seeds (so the same traffic demand and,
+per rate, the same outages for controllers with the same cycle: the base plan and the controller
+built around it; the current plan's 150-s cycle gives other cycles, which it does not read
+anyway).
 
 Episodes run through ``tsc_env.bench.run_bench`` (resumable: ``--out``/results.json); writes
 ``benchmarks/results/robustness.json`` (command, machine, rows, the fallback check) and
 ``docs/figures/robustness.png``, and prints a markdown table. The fallback check compares the
-controller with fallback with its base plan per seed (paired: same demand, same outages): the
+controller with fallback with the base plan per seed (paired: same demand, same outages): the
 requirement (docs/robustness.md) is "never worse than its base plan by more than noise at any
-rate, and equal to it at 100% outage".
+rate, and equal to it at 100% outage" (equal only when ``--plan`` is the policy's own base plan:
+``policy_base_plan_is_plan`` in the JSON).
 """
 
 from __future__ import annotations
@@ -38,6 +45,7 @@ from tsc_env.seeds import HELDOUT_SEEDS
 
 RATES = (0.0, 0.1, 0.2, 0.5, 0.8, 1.0)
 SEEDS = HELDOUT_SEEDS
+SHIPPED_POLICY = "benchmarks/results/artifacts/arterial5-pipeline/policy.pt"  # tsc pipeline's
 
 
 def fallback_check(episodes: dict, scenario: str, policy_ctrl: str, base_ctrl: str,
@@ -86,8 +94,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenario", default="arterial5")
     ap.add_argument("--rates", type=float, nargs="+", default=list(RATES))
     ap.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
-    ap.add_argument("--nes-plan", default="runs/pipeline-s1/nes/plan.json")
-    ap.add_argument("--policy", default="runs/marl-s1/policy.pt")
+    ap.add_argument("--plan", "--nes-plan", dest="plan", default=None,
+                    help="the base plan's row and the fallback check's reference (default: the "
+                         "policy's own base plan)")
+    ap.add_argument("--policy", default=SHIPPED_POLICY)
     ap.add_argument("--outage-len", type=float, default=3.0,
                     help="mean outage length in cycles (geometric)")
     ap.add_argument("--fault-fill", choices=["zeros", "last"], default="zeros")
@@ -97,12 +107,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--figure", default="docs/figures/robustness.png")
     args = ap.parse_args(argv)
 
-    for path in (args.nes_plan, args.policy):
-        if not Path(path).is_file():
-            raise SystemExit(f"not found: {path} (see --nes-plan, --policy)")
+    from tsc_algos.maddpg.policy import load_policy
+
+    for path in (args.plan, args.policy):
+        if path is not None and not Path(path).is_file():
+            raise SystemExit(f"not found: {path} (see --plan, --policy)")
+    policy_base = load_policy(args.policy).base_plan
+    if args.plan is None:  # the plan the controller falls back to
+        args.plan = str(Path(args.out) / "policy_base_plan.json")
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+        policy_base.save(args.plan)
     args.rates = list(dict.fromkeys(args.rates))
     specs = fault_specs([FaultModel.outage(r, args.outage_len) for r in args.rates])
-    controllers = {"current plan": "current", "NES plan": f"plan:{args.nes_plan}",
+    controllers = {"current plan": "current", "base plan": f"plan:{args.plan}",
                    "offline, fallback": f"policy:{args.policy}",
                    "offline, no fallback": f"policy-nofallback:{args.policy}"}
     ctrls = list(controllers.values())
@@ -115,10 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     episodes = json.loads((Path(args.out) / "results.json").read_text())["episodes"]
     rows = summary["rows"]
 
-    from tsc_algos.maddpg.policy import load_policy
-
-    base_is_nes = (load_policy(args.policy).base_plan.to_json()
-                   == SignalPlan.load(args.nes_plan).to_json())
+    base_is_plan = policy_base.to_json() == SignalPlan.load(args.plan).to_json()
     check = fallback_check(episodes, args.scenario, ctrls[2], ctrls[1], specs, args.rates,
                            args.seeds, args.fault_fill)
 
@@ -135,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     realized = [next(r for r in rows if r["controller"] == ctrls[2] and r.get("faults") == spec)
                 ["missing_fraction"]["mean"] for spec in specs]
     md.append("| realized missing fraction | " + " | ".join(f"{m:.2f}" for m in realized) + " |")
-    md += ["", "Fallback check (offline with fallback - NES plan, paired per seed):", "",
+    md += ["", "Fallback check (offline with fallback - base plan, paired per seed):", "",
            "| rate | per-seed difference (s) | mean ± s.e. (s) | identical episodes |",
            "|---|---|---|---|"]
     for c in check:
@@ -150,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
          f"{args.outage_len:g} cycles, fill {args.fault_fill}")
     result = {**stamp(), "scenario": args.scenario, "seeds": args.seeds,
               "rates": args.rates, "faults": specs, "fault_fill": args.fault_fill,
-              "controllers": controllers, "policy_base_plan_is_nes_plan": base_is_nes,
+              "controllers": controllers, "policy_base_plan_is_plan": base_is_plan,
               "rows": rows, "fallback_check": check, "table_md": table}
     write_json(args.results, result)
     print(f"\nwrote {args.results}, {args.figure}; episodes in {args.out}/results.json",

@@ -59,7 +59,7 @@ def reference_tau(u, lo, hi, total: float = 0.0) -> float:
 def exact_actors_3x2(delta: float = 5.0, raw=((0.0, 0.0, 0.0), (0.0, 0.0)), **steps):
     """Exact-projection bounded actors on two hand-made intersections (base greens
     [[60, 40, 20], [80, 30, pad]], bounds [10, 90] s) whose networks output the constant
-    ``raw``; ``steps``: ``plan_step_s`` / ``cycle_step_s``."""
+    ``raw``; ``steps``: ``cycle_step_s``."""
     import torch
 
     from tsc_algos.maddpg import BoundedActors, Normalizer
@@ -234,3 +234,14 @@ def plain_sumo(env, seed: int, tmp_path, additional=()):
     sc = env.scenario
     return episode_metrics(cfg.tripinfo_file, sc.begin_s, sc.end_s, env.delta_s,
                            cfg.statistics_file)
+
+
+def paper_config(**settings):
+    """The paper preset's offline settings (``OFFLINE_PRESETS["paper"]``) with ``settings``
+    replaced: the behaviour most offline tests pin (one critic, no TD3 options, the paper's
+    discount), whatever the shipped recipe's defaults are."""
+    import dataclasses
+
+    from tsc_algos.maddpg import OFFLINE_PRESETS
+
+    return dataclasses.replace(OFFLINE_PRESETS["paper"], **settings)

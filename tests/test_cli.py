@@ -37,3 +37,18 @@ def test_evaluate_bad_plan_file_is_a_clear_error(capsys, tmp_path):
     bad.write_text('{"format": "tsc-plan/1", "intersections": "oops"}')
     assert main(["evaluate", "--plan", str(bad), "--seeds", "0"]) == 2
     assert "intersections" in capsys.readouterr().err
+
+
+def test_bench_help_names_every_controller_and_every_option_its_default():
+    """The controllers ``tsc bench --help`` lists are the registry's (a new built-in cannot be
+    left out), and its options with a default say it."""
+    from tsc_algos.cli import build_parser
+    from tsc_env.controllers.registry import _usages
+
+    bench = next(a for a in build_parser([])._actions if a.dest == "command").choices["bench"]
+    by_dest = {a.dest: a for a in bench._actions}
+    listed = by_dest["controllers"].help
+    for usage in _usages():
+        assert usage.split("[")[0] in listed, usage
+    assert "(default: %(default)s)" in by_dest["out"].help
+    assert "10000" in bench.format_help()  # the held-out seeds, those the docs report on

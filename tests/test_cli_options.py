@@ -9,77 +9,93 @@ import sys
 
 import pytest
 
-from tsc_algos.cli import ALGORITHM_COMMANDS, build_parser
+from tsc_algos.cli import ALGORITHM_COMMANDS, build_parser, parse_args, pipeline_config_from_args
 from tsc_algos.config_cli import config_from_args, field_docs
-from tsc_algos.maddpg.trainer import OfflineConfig
+from tsc_algos.maddpg.trainer import OFFLINE_PRESETS, OfflineConfig
 from tsc_algos.nes.trainer import NESConfig
-from tsc_algos.pipeline import PipelineConfig
+from tsc_algos.pipeline import PRESETS, PipelineConfig
 from tsc_env.seeds import HELDOUT_SEEDS
 
 REQUIRED = {"train-offline": ["--dataset", "D", "--base-plan", "B"]}
 CONFIGS = {"nes": NESConfig, "train-offline": OfflineConfig, "pipeline": PipelineConfig}
 # tsc search is tsc nes with another default method (tests/test_cmaes.py)
-RENAMED = {("train-offline", "delta_s"): "--delta"}
 
 
-def _sub(command: str):
-    parser = build_parser()
+def _sub(command: str, preset: str = "default"):
+    parser = build_parser(preset=preset)
     action = next(a for a in parser._actions if a.dest == "command")
     return action.choices[command]
 
 
+def _config(command: str, argv: list[str]):
+    args = parse_args([command, *REQUIRED.get(command, []), *argv])
+    if command == "pipeline":
+        return pipeline_config_from_args(args)
+    return config_from_args(CONFIGS[command], args)
+
+
 @pytest.mark.parametrize("command", sorted(CONFIGS))
 def test_no_arguments_give_the_dataclass_defaults(command):
-    cls = CONFIGS[command]
-    args = build_parser().parse_args([command, *REQUIRED.get(command, [])])
-    assert config_from_args(cls, args) == cls()
+    assert _config(command, []) == CONFIGS[command]()
+
+
+def _fields(command: str):
+    """(config class, field) of every option the command generates."""
+    if command == "pipeline":
+        return ([(PipelineConfig, f) for f in dataclasses.fields(PipelineConfig)
+                 if f.name != "offline"]
+                + [(OfflineConfig, f) for f in dataclasses.fields(OfflineConfig)
+                   if f.name != "seed"])
+    return [(CONFIGS[command], f) for f in dataclasses.fields(CONFIGS[command])]
 
 
 @pytest.mark.parametrize("command", sorted(CONFIGS))
 def test_every_field_has_an_option_with_its_docstring(command):
-    cls = CONFIGS[command]
     by_dest = {a.dest: a for a in _sub(command)._actions}
-    docs = field_docs(cls)
-    for f in dataclasses.fields(cls):
+    for cls, f in _fields(command):
+        docs = field_docs(cls)
         assert f.name in by_dest, f"{command}: no option for {cls.__name__}.{f.name}"
         action = by_dest[f.name]
-        expected = RENAMED.get((command, f.name), "--" + f.name.replace("_", "-"))
-        assert expected in action.option_strings
+        assert "--" + f.name.replace("_", "-") in action.option_strings
         assert f.name in docs, f"{cls.__name__}.{f.name} has no docstring"
         assert action.help == docs[f.name].replace("%", "%%") + " (default: %(default)s)"
 
 
-def test_per_command_defaults_that_differ_on_purpose():
-    """tsc pipeline trains with three components, gamma 0.8 and TD3's smoothing and delay (the
-    best measured on arterial5's validation seeds); train-offline keeps the paper's four,
-    gamma 0.9 and MADDPG's plain target."""
-    assert PipelineConfig().iterations == OfflineConfig().iterations == 5000
-    assert PipelineConfig().gamma == 0.8 and OfflineConfig().gamma == 0.9
-    stage2 = PipelineConfig().offline_config()
-    assert (stage2.target_noise_s, stage2.policy_delay) == (3.0, 2)
-    assert (OfflineConfig().target_noise_s, OfflineConfig().policy_delay) == (0.0, 1)
-    assert PipelineConfig().components == ("bounded", "ba", "src")
-    assert OfflineConfig().components == ("bounded", "ba", "src", "tv")
+@pytest.mark.parametrize("preset", ["default", "paper"])
+def test_one_set_of_defaults_per_preset_in_both_commands_and_the_api(preset):
+    """tsc train-offline and tsc pipeline's stage 2 take their defaults from the same preset
+    (one instance each, written once), and the API's OfflineConfig() is the default one."""
+    assert OfflineConfig() == OFFLINE_PRESETS["default"] == PipelineConfig().offline
+    assert PRESETS[preset].offline == OFFLINE_PRESETS[preset]
+    train = _config("train-offline", ["--preset", preset])
+    pipe = _config("pipeline", ["--preset", preset])
+    assert train == OFFLINE_PRESETS[preset] and pipe == PRESETS[preset]
+    assert pipe.offline_config() == dataclasses.replace(train, seed=pipe.seed)
+    paper = OFFLINE_PRESETS["paper"]
+    assert (paper.components, paper.delta_s, paper.critic_ensemble, paper.gamma) == (
+        ("bounded", "ba", "src", "tv"), 5.0, 1, 0.9)
+    assert PRESETS["paper"].method == "nes" and not PRESETS["paper"].offsets
     assert PipelineConfig().budget == NESConfig().budget == 600
-    assert NESConfig().eval_seeds == OfflineConfig().eval_seeds == HELDOUT_SEEDS
-    assert PipelineConfig().eval_seeds == HELDOUT_SEEDS
+    assert NESConfig().eval_seeds == PipelineConfig().eval_seeds == HELDOUT_SEEDS
 
 
 def test_option_types_and_names():
-    p = build_parser()
-    args = p.parse_args(["train-offline", *REQUIRED["train-offline"], "--components", "",
-                         "--delta", "3", "--eval-seeds", "1", "2", "--no-mask-last-greens"])
-    cfg = config_from_args(OfflineConfig, args)
-    assert cfg.components == () and cfg.delta_s == 3.0 and cfg.eval_seeds == (1, 2)
-    assert cfg.mask_last_greens is False
-    args = p.parse_args(["nes", "--eval-seeds", "7", "--optimizer", "adam", "--budget", "40"])
-    cfg = config_from_args(NESConfig, args)
-    assert (cfg.eval_seeds, cfg.optimizer, cfg.budget) == ((7,), "adam", 40)
+    cfg = _config("train-offline", ["--components", "", "--delta-s", "3", "--cycle-step-s", "0"])
+    assert cfg.components == () and cfg.delta_s == 3.0
+    args = parse_args(["train-offline", *REQUIRED["train-offline"], "--validation-seeds", "1",
+                       "2", "--torch-threads", "2"])
+    assert (args.validation_seeds, args.torch_threads) == ([1, 2], 2)
+    cfg = _config("nes", ["--eval-seeds", "7", "--budget", "40"])
+    assert (cfg.eval_seeds, cfg.budget) == ((7,), 40)
     with pytest.raises(SystemExit):
-        p.parse_args(["nes", "--sampler", "nope"])
-    args = p.parse_args(["pipeline", "--components", "bounded,tv", "--baselines", "webster"])
-    cfg = config_from_args(PipelineConfig, args)
-    assert cfg.components == ("bounded", "tv") and cfg.baselines == ("webster",)
+        parse_args(["nes", "--sampler", "nope"])
+    cfg = _config("pipeline", ["--components", "bounded,tv", "--baselines", "webster",
+                               "--delta-s", "7"])
+    assert cfg.offline.components == ("bounded", "tv") and cfg.baselines == ("webster",)
+    assert cfg.offline.delta_s == 7.0
+    for gone in (["--members", "2"], ["--mean-deviation-weight", "1"]):
+        with pytest.raises(SystemExit):
+            parse_args(["pipeline", *gone])
 
 
 def test_base_commands_import_no_torch():

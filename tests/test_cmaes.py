@@ -158,8 +158,8 @@ def test_make_trainer_picks_the_method(tiny_scenario):
         NESTrainer(base, ev, CMA)
 
 
-def test_tsc_search_is_tsc_nes_with_cmaes_by_default():
-    from tsc_algos.cli import build_parser
+def test_tsc_search_is_tsc_nes_with_cmaes_and_only_its_options():
+    from tsc_algos.cli import NES_ONLY, build_parser
     from tsc_algos.config_cli import config_from_args
 
     search = build_parser(["search"]).parse_args(["search"])
@@ -167,9 +167,13 @@ def test_tsc_search_is_tsc_nes_with_cmaes_by_default():
     assert config_from_args(NESConfig, search).method == "cmaes"
     assert config_from_args(NESConfig, nes) == NESConfig()  # the paper's NES, unchanged
     assert search.out == "runs/search" and search.func is nes.func
-    both = build_parser(["search"]).parse_args(["search", "--method", "nes", "--offsets"])
+    both = build_parser(["nes"]).parse_args(["nes", "--method", "nes", "--offsets"])
     with pytest.raises(ValueError, match="offsets"):
         config_from_args(NESConfig, both)
+    for name in NES_ONLY:  # what CMA-ES does not read is not offered
+        assert (not hasattr(search, name) or name == "method") and hasattr(nes, name)
+        with pytest.raises(SystemExit):
+            build_parser(["search"]).parse_args(["search", "--" + name.replace("_", "-"), "1"])
 
 
 def test_a_schedule_search_warms_up_on_one_plan_then_splits_the_periods(tiny_scenario, pool,

@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import pytest
 import torch
+from conftest import paper_config
 from tensordict import TensorDict
 from torch import nn
 
 from tsc_algos.maddpg import BoundedActors, CentralCritics, Normalizer, OfflineMADDPGLoss
-from tsc_algos.maddpg.trainer import OfflineConfig
 
 N, P, D, K = 3, 2, 4, 3
 BASE = torch.tensor([[30.0, 20.0], [25.0, 25.0], [40.0, 0.0]])
@@ -124,7 +124,7 @@ def test_actor_objective_is_the_minimum_over_members():
 @pytest.mark.parametrize("bad", [0, -1, 1.5, True, "2"])
 def test_bad_ensemble_size_is_refused(bad):
     with pytest.raises(ValueError, match="critic_ensemble"):
-        OfflineConfig(critic_ensemble=bad)
+        paper_config(critic_ensemble=bad)
     if isinstance(bad, (bool, str)):
         return  # CentralCritics is the trainer's, given a checked count
     with pytest.raises(ValueError, match="ensemble"):
@@ -149,29 +149,3 @@ def test_plain_module_critics_still_work():
     assert loss.q_members(td["agents", "observation"], td["agents", "action"]).shape[-1] == K
 
 
-def test_layer_norm_critics_normalize_each_hidden_layer_and_keep_the_state_dict():
-    torch.manual_seed(0)
-    norm = Normalizer(torch.zeros(N, D), torch.ones(N, D))
-    plain = CentralCritics(N, D, P, norm, 120.0, hidden=(8, 6), ensemble=2)
-    ln = CentralCritics(N, D, P, norm, 120.0, hidden=(8, 6), ensemble=2, layer_norm=True)
-    ln.load_state_dict(plain.state_dict())  # no parameters of its own
-    assert set(ln.state_dict()) == set(plain.state_dict())
-    td = batch()
-    obs, act = td["agents", "observation"], td["agents", "action"]
-    x = ln.features(obs, act)
-    want = []
-    for net in ln.nets:  # the reference: each Linear, then layer norm and ReLU but the last
-        h, linears = x, [m for m in net if isinstance(m, nn.Linear)]
-        for depth, lin in enumerate(linears):
-            h = lin(h)
-            if depth < len(linears) - 1:
-                h = torch.relu(nn.functional.layer_norm(h, h.shape[-1:]))
-        want.append(h.squeeze(-1))
-    want = torch.stack(want, -1).reshape(-1, N, 2)
-    torch.testing.assert_close(ln.members(obs, act), want)
-    assert not torch.allclose(plain.members(obs, act), want)
-    # far from the data the normalized critic stays within its last layer's reach
-    far = ln.members(obs * 1e4, act * 1e3)
-    bound = max(float(net[-1].weight.abs().sum() + net[-1].bias.abs()) for net in ln.nets)
-    assert float(far.abs().max()) <= bound * 6 ** 0.5  # normalized units are below sqrt(6)
-    assert float(plain.members(obs * 1e4, act * 1e3).abs().max()) > 10 * bound

@@ -529,11 +529,9 @@ def test_batch_augmentation_count_on_a_hand_made_trace():
     assert out["next", "reward"][5].item() == -(9 + 10 + 11 + 12) / 4
 
 
-def test_per_agent_batch_augmentation_on_a_hand_made_trace():
-    """The same three cycles as above, per agent: a shift k is kept while *either* agent is
-    still in its first green; the row is valid for the agents whose first green it shortens, and
-    the others' action is what remains of their schedule from step k (a green the trace has left
-    is 0, one not begun is whole)."""
+def test_batch_augmentation_keeps_only_the_shifts_every_agent_is_in_its_first_green():
+    """Three cycles of two agents whose first greens end at different steps: a shift k is kept
+    while *both* are still in their first green, and shortens both first greens by k delta."""
     green = torch.tensor([[0, 0], [0, 0], [0, -1], [1, -1],
                           [0, 0], [-1, 0], [0, 1],
                           [0, 0], [0, 0], [0, 0], [0, 0], [1, 1], [1, 1]])
@@ -554,69 +552,17 @@ def test_per_agent_batch_augmentation_on_a_hand_made_trace():
                             batch_size=[T]),
         "cycle_s": torch.tensor([[20.0], [15.0], [30.0]]),
     }, batch_size=[T])
-    ba = BatchAugmentation(5, mode="per_agent")
+    ba = BatchAugmentation(5)
     out = ba.expand(tr, steps)
-    # cycle 0: agent 0 in green 0 for steps 0..2, agent 1 for 0..1: k = 1 (both), k = 2 (agent 0)
-    # cycle 1: agent 0 leaves at step 1, agent 1 stays through it: k = 1 (agent 1)
-    # cycle 2: both through step 3: k = 1, 2, 3 (both), as in the joint mode
-    assert ba.count(tr, steps) == out.batch_size[0] == 3 + 2 + 1 + 3
-    assert out["augment_k"].tolist() == [0, 0, 0, 1, 2, 1, 1, 2, 3]
-    assert out["trace", "start"].tolist() == [0, 4, 7, 1, 2, 5, 8, 9, 10]
-    assert out["agents", "augment_valid"].tolist() == [[True, True]] * 4 + [
-        [True, False], [False, True]] + [[True, True]] * 3
+    # cycle 0: both in green 0 through step 1: k = 1; cycle 1: agent 0 leaves at step 1: none;
+    # cycle 2: both through step 3: k = 1, 2, 3
+    assert ba.count(tr, steps) == out.batch_size[0] == 3 + 1 + 3
+    assert out["augment_k"].tolist() == [0, 0, 0, 1, 1, 2, 3]
+    assert out["trace", "start"].tolist() == [0, 4, 7, 1, 8, 9, 10]
     assert out["agents", "action"][3:].tolist() == [
-        [[7, 3], [3, 3]],
-        [[2, 3], [0, 3]],      # agent 1 left its first green at step 2: 0 s of it remain
-        [[0, 3], [25, 3]],     # agent 0 in its transition at step 1
-        [[19, 3], [16, 3]], [[14, 3], [11, 3]], [[9, 3], [6, 3]]]
-    assert out["cycle_s"].reshape(-1).tolist() == [20, 15, 30, 15, 10, 10, 25, 20, 15]
-    # cycle 0 from step 2: steps 2, 3 waited 2 + 3 s over 2 sampling steps
-    assert out["next", "reward"][4].item() == -(2 + 3) / 2
-    # the joint mode keeps only the shifts every agent is valid for
-    joint = BatchAugmentation(5).expand(tr, steps)
-    assert joint["augment_k"].tolist() == [0, 0, 0, 1, 1, 2, 3]
-    assert "augment_valid" not in joint["agents"]
-    with pytest.raises(ValueError, match=r"mode='both'.*joint.*per_agent"):
-        BatchAugmentation(5, mode="both")
-
-
-def test_per_agent_batch_augmentation_contains_the_joint_rows(loaded):
-    """On recorded data: every joint row is a per-agent row valid for every agent; each row
-    shortens exactly the first greens of its valid agents, whose trace stayed in green 0 through
-    step k, and gives the others no more than their recorded greens."""
-    ds, tr, st = loaded
-    d = ds.spec.delta_s
-    joint = BatchAugmentation(d).expand(tr, st)
-    per = BatchAugmentation(d, mode="per_agent").expand(tr, st)
-    assert per.batch_size[0] > joint.batch_size[0]
-    T = tr.batch_size[0]
-    key = lambda r: (int(r["episode"]), int(r["cycle_index"]), int(r["augment_k"]))  # noqa: E731
-    per_rows = {key(per[r]): r for r in range(per.batch_size[0])}
-    by_key = {(int(tr["episode"][t]), int(tr["cycle_index"][t])): t for t in range(T)}
-    green = st["agents", "green"]
-    for r in range(T, joint.batch_size[0]):
-        row = per[per_rows[key(joint[r])]]
-        assert row["agents", "augment_valid"].all()
-        assert torch.equal(row["agents", "action"], joint[r]["agents", "action"])
-    n_partial = 0
-    for r in range(T, per.batch_size[0]):
-        row = per[r]
-        k = int(row["augment_k"])
-        t = by_key[(int(row["episode"]), int(row["cycle_index"]))]
-        start = int(tr["trace", "start"][t])
-        valid, act, orig = (row["agents", "augment_valid"], row["agents", "action"],
-                            tr["agents", "action"][t])
-        assert valid.any()
-        n_partial += int(not valid.all())
-        for j in range(valid.shape[0]):
-            in_first = bool((green[start:start + k + 1, j] == 0).all())
-            assert bool(valid[j]) == in_first
-            if in_first:
-                assert act[j, 0] == orig[j, 0] - k * d and torch.equal(act[j, 1:], orig[j, 1:])
-            else:
-                assert (act[j] <= orig[j]).all() and (act[j] >= 0).all()
-                assert act[j, 0] == 0  # the trace has left its first green before step k
-    assert n_partial > 0
+        [[7, 3], [3, 3]], [[19, 3], [16, 3]], [[14, 3], [11, 3]], [[9, 3], [6, 3]]]
+    assert out["cycle_s"].reshape(-1).tolist() == [20, 15, 30, 15, 25, 20, 15]
+    assert "augment_valid" not in out["agents"]
 
 
 def test_batch_augmentation(loaded):

@@ -9,6 +9,7 @@ import sys
 import numpy as np
 import pytest
 import torch
+from conftest import paper_config
 from tensordict import TensorDict
 
 from tsc_algos.data import PlanSource, collect
@@ -16,7 +17,6 @@ from tsc_algos.maddpg import (
     BoundedActors,
     CentralCritics,
     Normalizer,
-    OfflineConfig,
     OfflineMADDPGLoss,
     OfflineTrainer,
     load_policy,
@@ -98,75 +98,6 @@ def test_actor_gradient_of_agent_i_flows_only_through_its_own_action():
                 torch.testing.assert_close(grads[key], g.grad)
             else:
                 assert g.grad is None or g.grad.abs().sum() == 0
-
-
-def test_per_agent_rows_enter_only_their_valid_agents_terms():
-    """With ("agents", "augment_valid"), the critic and actor terms average over the valid
-    (row, agent) pairs: all-valid gives the unmasked loss, and what an invalid pair holds (its
-    reward, its agent's observation) changes neither loss."""
-    loss, td = make_loss(), batch()
-    plain = loss(td)
-    full = td.clone().set(("agents", "augment_valid"), torch.ones(6, N, dtype=torch.bool))
-    out = loss(full)
-    for k in ("loss_value", "loss_actor"):
-        torch.testing.assert_close(out[k], plain[k])
-    valid = torch.ones(6, N, dtype=torch.bool)
-    valid[2, 1] = valid[4, 0] = False
-    masked = td.clone().set(("agents", "augment_valid"), valid)
-    ref = loss(masked)
-    q = loss.q_values(td["agents", "observation"], td["agents", "action"])
-    y = loss.targets(td)
-    torch.testing.assert_close(ref["loss_value"], ((q - y) ** 2)[valid].mean())
-    changed = masked.clone()
-    changed["next", "agents", "reward"][2, 1] -= 1000.0   # agent 1's reward of row 2
-    torch.testing.assert_close(loss(changed)["loss_value"], ref["loss_value"])
-    assert not torch.allclose(loss(td.clone().set(("next", "agents", "reward"),
-                                                  changed["next", "agents", "reward"])
-                                   )["loss_value"], plain["loss_value"])
-
-
-def test_actor_rows_original_leaves_augmented_rows_to_the_critics():
-    loss = make_loss(actor_rows="original")
-    td = batch().set("augment_k", torch.tensor([0, 2, 0, 1, 0, 3]))
-    out = loss(td)
-    moved = td.clone()
-    moved["agents", "observation"][[1, 3, 5]] += 3.0     # only the augmented rows
-    again = loss(moved)
-    torch.testing.assert_close(again["loss_actor"], out["loss_actor"])
-    assert not torch.allclose(again["loss_value"], out["loss_value"])
-    # the actor term is the one over the original rows alone
-    orig = td[torch.tensor([0, 2, 4])].exclude("augment_k")
-    torch.testing.assert_close(out["loss_actor"], make_loss()(orig)["loss_actor"])
-    with pytest.raises(ValueError, match=r"actor_rows='first'.*all.*original"):
-        make_loss(actor_rows="first")
-
-
-def test_actor_others_policy_is_every_critic_on_the_actors_joint_action():
-    """actor_others='policy': loss_actor = -mean_i Q_i(s, mu(s)), no data action in it, and
-    agent j's actor gets the gradient of the other agents' critics too (with 'data' it gets its
-    own critic's only, test above)."""
-    loss, td = make_loss(actor_others="policy"), batch()
-    out = loss(td)
-    obs = td["agents", "observation"]
-    with loss.actor_network_params.to_module(loss.actor_network):
-        mu = loss.actor_network.module(obs)
-    with loss.value_network_params.to_module(loss.value_network):
-        ref = -loss.value_network.module(obs, mu).mean()
-    torch.testing.assert_close(out["loss_actor"], ref)
-    other = td.clone()
-    other["agents", "action"] += 5.0                      # the data action: not in the term
-    torch.testing.assert_close(loss(other)["loss_actor"], out["loss_actor"])
-    assert not torch.allclose(loss(other)["loss_value"], out["loss_value"])
-    # agent 0's actor, pushed by agent 1's critic alone
-    params = loss.actor_network_params.detach().clone().requires_grad_(True)
-    with params.to_module(loss.actor_network):
-        mu = loss.actor_network.module(obs)
-    with loss.value_network_params.detach().to_module(loss.value_network):
-        (-loss.value_network.module(obs, mu)[:, 1].mean()).backward()
-    g0 = [g.grad for k, g in params.items(True, True) if k[:3] == ("module", "nets", "0")]
-    assert g0 and any(g is not None and g.abs().sum() > 0 for g in g0)
-    with pytest.raises(ValueError, match=r"actor_others='all'.*data.*policy"):
-        make_loss(actor_others="all")
 
 
 def test_bounded_actor_never_leaves_its_band():
@@ -276,7 +207,7 @@ def test_training_needs_no_simulator(small_dataset, tmp_path, monkeypatch):
     monkeypatch.setattr(simulation.Simulation, "start", refuse)
     monkeypatch.setitem(sys.modules, "libsumo", None)
     monkeypatch.setitem(sys.modules, "traci", None)
-    cfg = OfflineConfig(iterations=6, eval_every=3, batch_size=8, scenario=sc.name)
+    cfg = paper_config(iterations=6, eval_every=3, batch_size=8)
     trainer = OfflineTrainer(root, plan, cfg, tmp_path / "marl")
     curve = trainer.train()
     assert [r["iteration"] for r in curve] == [3, 6]
@@ -291,45 +222,15 @@ def test_training_needs_no_simulator(small_dataset, tmp_path, monkeypatch):
 @pytest.mark.parametrize("components", [(), ("bounded",), ("ba", "src"), ("bounded", "tv")])
 def test_every_component_combination_trains(small_dataset, tmp_path, components):
     root, sc = small_dataset
-    cfg = OfflineConfig(components=components, iterations=2, eval_every=2, batch_size=8)
+    cfg = paper_config(components=components, iterations=2, eval_every=2, batch_size=8)
     curve = OfflineTrainer(root, sc.current_plan(), cfg, tmp_path / "m").train()
     assert np.isfinite(curve[-1]["loss_actor"])
-
-
-def test_layer_norm_critics_are_built_and_trained_when_asked(small_dataset, tmp_path):
-    root, sc = small_dataset
-    assert OfflineConfig().critic_layer_norm is False
-    for name in ("critic_layer_norm", "mask_last_greens"):  # bool("false") would be True
-        with pytest.raises(ValueError, match=f"{name}='false'; expected True or False"):
-            OfflineConfig(**{name: "false"})
-    cfg = OfflineConfig(critic_layer_norm=True, iterations=2, eval_every=2, batch_size=8)
-    trainer = OfflineTrainer(root, sc.current_plan(), cfg, tmp_path / "m")
-    before = [p.detach().clone() for p in trainer.critics.parameters()]
-    curve = trainer.train()
-    assert trainer.critics.layer_norm and np.isfinite(curve[-1]["loss_value"])
-    assert any(not torch.equal(a, b) for a, b in zip(before, trainer.critics.parameters()))
-
-
-def test_per_agent_batch_augmentation_trains_on_more_rows(small_dataset, tmp_path):
-    root, sc = small_dataset
-    joint = OfflineTrainer(root, sc.current_plan(), OfflineConfig(
-        iterations=2, eval_every=2, batch_size=8), tmp_path / "joint")
-    cfg = OfflineConfig(iterations=2, eval_every=2, batch_size=8, ba_mode="per_agent",
-                        actor_rows="original")
-    per = OfflineTrainer(root, sc.current_plan(), cfg, tmp_path / "per")
-    assert per.augmentation_factor > joint.augmentation_factor > 1.0
-    assert per.data["agents", "augment_valid"].shape == (per.data.batch_size[0], 5)
-    assert not per.data["agents", "augment_valid"].all()
-    assert np.isfinite(per.train()[-1]["loss_actor"])
-    for name in ("ba_mode", "actor_rows", "actor_others"):
-        with pytest.raises(ValueError, match=f"{name}='x'; valid"):
-            OfflineConfig(**{name: "x"})
 
 
 def test_exported_policy_acts_and_falls_back_to_the_base_plan(small_dataset, tmp_path):
     root, sc = small_dataset
     plan = sc.current_plan()
-    cfg = OfflineConfig(iterations=2, eval_every=2, batch_size=8, delta_s=7.0)
+    cfg = paper_config(iterations=2, eval_every=2, batch_size=8, delta_s=7.0)
     trainer = OfflineTrainer(root, plan, cfg, tmp_path / "m")
     trainer.train()
     policy = load_policy(tmp_path / "m" / "policy.pt")
@@ -389,29 +290,6 @@ def test_policies_saved_without_a_mask_still_load():
     assert fresh.mask.eq(1).all()
 
 
-def test_mean_deviation_term_penalizes_only_the_batch_mean_deviation():
-    loss = make_loss(delta=5.0, mean_deviation_weight=3.0)
-    base = loss.actor_network.base
-    td = batch()
-    out = loss(td)
-    acts = loss.actions(td["agents", "observation"])
-    want = sum((((acts[:, j, :n] - base[j, :n]) / 5.0).mean(0) ** 2).sum()
-               for j, n in enumerate(N_GREENS))
-    torch.testing.assert_close(out["loss_mean_deviation"], 3.0 * want)
-    # zero-mean deviations (state-dependent only) cost nothing
-    d = torch.tensor([[1.0, -1.0], [-1.0, 1.0]])
-    assert loss.mean_deviation([base[0] + d, base[1] - d, base[2] + 0 * d]).item() == 0.0
-    # it reaches the actors only
-    loss.zero_grad()
-    out["loss_mean_deviation"].backward()
-    assert all(p.grad is None or p.grad.abs().sum() == 0
-               for p in loss.value_network_params.values(True, True))
-    assert any(p.grad is not None and p.grad.abs().sum() > 0
-               for p in loss.actor_network_params.values(True, True))
-    with pytest.raises(ValueError, match="mean_deviation_weight"):
-        make_loss(mean_deviation_weight=-1.0)
-
-
 def test_truncated_value_reward_uses_the_base_plans_phase_shares(arterial5):
     from tsc_algos.maddpg.modules import TruncatedValueNet
     from tsc_algos.maddpg.trainer import _lost_after, _phase_shares
@@ -435,14 +313,16 @@ def test_truncated_value_reward_uses_the_base_plans_phase_shares(arterial5):
     B = 3
     act = base.expand(B, Np, Pp).clone()
     act[:, 0, 0] += 4.0  # a longer first green: the weights must not follow it
+    starts = torch.randn(B, Np, Pp, Np, Dp)  # the phase-start states Q-bar is evaluated at
     td = TensorDict({"agents": TensorDict({"observation": torch.randn(B, Np, Dp),
-                                           "action": act}, batch_size=[B, Np]),
+                                           "action": act, "phase_start_observation": starts},
+                                          batch_size=[B, Np]),
                      "cycle_s": torch.full((B, 1), float(plan.shared_cycle_s or 150))},
                     batch_size=[B])
     got = loss.cycle_reward(td)
     agent = torch.arange(Np).reshape(1, Np, 1).expand(B, Np, Pp)
     phase = torch.arange(Pp).reshape(1, 1, Pp).expand(B, Np, Pp)
-    o = td["agents", "observation"][:, None, None].expand(B, Np, Pp, Np, Dp)
+    o = starts
     a = act[:, None, None].expand(B, Np, Pp, Np, Pp)
     with torch.no_grad():
         want = (shares * tv(o, a, agent, phase)).sum(-1) * 2.0
@@ -452,76 +332,14 @@ def test_truncated_value_reward_uses_the_base_plans_phase_shares(arterial5):
 def test_a_finished_run_can_be_extended_but_not_changed(small_dataset, tmp_path):
     root, sc = small_dataset
     plan = sc.current_plan()
-    cfg = OfflineConfig(iterations=2, eval_every=2, batch_size=8)
+    cfg = paper_config(iterations=2, eval_every=2, batch_size=8)
     OfflineTrainer(root, plan, cfg, tmp_path / "m").train()
     # extended, and on another number of threads (the pipeline trains on 2, the ablation on 1)
-    longer = dataclasses.replace(cfg, iterations=4, torch_threads=2)
-    curve = OfflineTrainer(root, plan, longer, tmp_path / "m").train()
+    longer = dataclasses.replace(cfg, iterations=4)
+    curve = OfflineTrainer(root, plan, longer, tmp_path / "m", torch_threads=2).train()
     assert [r["iteration"] for r in curve] == [2, 4]
     with pytest.raises(ValueError, match=r"lr_actor"):
         OfflineTrainer(root, plan, dataclasses.replace(longer, lr_actor=1.0), tmp_path / "m")
-
-
-def test_critic_warmup_leaves_the_actors_unchanged(small_dataset, tmp_path):
-    root, sc = small_dataset
-    cfg = OfflineConfig(components=("bounded", "src", "tv"), iterations=3, eval_every=3,
-                        batch_size=8, critic_warmup=2, bc_weight=0.4, deviation_penalty=1.0)
-    trainer = OfflineTrainer(root, sc.current_plan(), cfg, tmp_path / "m")
-
-    def snapshot(params):
-        return [p.detach().clone() for p in params.values(True, True)]
-
-    actor0, critic0 = (snapshot(trainer.loss.actor_network_params),
-                       snapshot(trainer.loss.value_network_params))
-    for _ in range(2):
-        logs = trainer.step()
-        assert {"loss_bc", "loss_deviation", "loss_actor"} <= set(logs)
-    for a, b in zip(actor0, snapshot(trainer.loss.actor_network_params)):
-        torch.testing.assert_close(a, b, rtol=0, atol=0)
-    assert any(not torch.equal(a, b)
-               for a, b in zip(critic0, snapshot(trainer.loss.value_network_params)))
-    trainer.step()  # the first update after the warm-up moves them
-    assert any(not torch.equal(a, b)
-               for a, b in zip(actor0, snapshot(trainer.loss.actor_network_params)))
-
-
-def test_actor_lr_decay_follows_a_half_cosine_then_freezes_the_actors(small_dataset, tmp_path):
-    root, sc = small_dataset
-    cfg = OfflineConfig(components=("bounded", "ba", "src"), iterations=5, eval_every=5,
-                        batch_size=8, critic_warmup=1, actor_lr_decay=2,
-                        bounded_projection="exact", cycle_step_s=4.0, lr_plan_step=0.01)
-    trainer = OfflineTrainer(root, sc.current_plan(), cfg, tmp_path / "m")
-    assert [trainer.actor_lr_factor(t) for t in (0, 1, 2, 7)] == pytest.approx([1, 0.5, 0, 0])
-
-    def snapshot(params):
-        return [p.detach().clone() for p in params.values(True, True)]
-
-    lrs = []
-    for _ in range(3):  # the warm-up, then actor updates 0 and 1 at factors 1 and 0.5
-        trainer.step()
-        lrs.append([g["lr"] for g in trainer.opt_actor.param_groups])
-    # both groups (the weights' and the cycle step's) at their own rate times the factor
-    assert lrs[1] == pytest.approx([1e-4, 0.01]) and lrs[2] == pytest.approx([5e-5, 0.005])
-    actor, critic = (snapshot(trainer.loss.actor_network_params),
-                     snapshot(trainer.loss.value_network_params))
-    trainer.step()  # actor update 2: the rates are 0, the actors (and the cycle) stay
-    for a, b in zip(actor, snapshot(trainer.loss.actor_network_params)):
-        torch.testing.assert_close(a, b, rtol=0, atol=0)
-    assert any(not torch.equal(a, b)
-               for a, b in zip(critic, snapshot(trainer.loss.value_network_params)))
-    # a run resumed mid-schedule continues it from the configured rates (its optimizer state
-    # holds the decayed ones: 0.85 of them after actor update 1 of 4)
-    mid = dataclasses.replace(cfg, actor_lr_decay=4, iterations=3, eval_every=3)
-    OfflineTrainer(root, sc.current_plan(), mid, tmp_path / "r").train()
-    again = OfflineTrainer(root, sc.current_plan(), dataclasses.replace(mid, iterations=4),
-                           tmp_path / "r")
-    assert [g["lr"] for g in again.opt_actor.param_groups] == pytest.approx(
-        [1e-4 * again.actor_lr_factor(1), 0.01 * again.actor_lr_factor(1)])
-    again.step()  # actor update 2: half the configured rates
-    assert [g["lr"] for g in again.opt_actor.param_groups] == pytest.approx([5e-5, 0.005])
-    for bad in (-1, 2.5, True, "4"):
-        with pytest.raises(ValueError, match=r"actor_lr_decay"):
-            OfflineConfig(actor_lr_decay=bad)
 
 
 def test_trainer_feeds_qbar_the_phase_start_states(small_dataset, tmp_path):
@@ -533,10 +351,9 @@ def test_trainer_feeds_qbar_the_phase_start_states(small_dataset, tmp_path):
 
     root, sc = small_dataset
     plan = sc.current_plan()
-    cfg = OfflineConfig(components=("bounded", "src", "tv"), iterations=1, eval_every=1,
-                        batch_size=8, src_fit="near_base", src_near_s=0.0)
+    cfg = paper_config(components=("bounded", "src", "tv"), iterations=1, eval_every=1,
+                       batch_size=8)
     trainer = OfflineTrainer(root, plan, cfg, tmp_path / "m")
-    assert trainer.loss.qbar_at_phase_starts and trainer.loss.tv_weights == "base"
     tr, st = OfflineDataset.open(root).load()
     # phase 0 starts at the cycle's own state; phase p at the first step of green p
     ps = trainer.data["agents", "phase_start_step"]
@@ -554,10 +371,8 @@ def test_trainer_feeds_qbar_the_phase_start_states(small_dataset, tmp_path):
     b = trainer.replay.sample()
     torch.testing.assert_close(b["agents", "phase_start_observation"],
                                st["agents", "observation"][ps[b["index"]]])
-    # c_i from the noiseless episodes only (0 s from the current plan), not the noisy ones
-    near = (tr["agents", "action"] - trainer.actor.base).abs().flatten(1).amax(1) == 0
-    assert 0 < int(near.sum()) < tr.batch_size[0] and trainer.src_fit_rows == int(near.sum())
-    want = SurrogateRewardClipping.fit(tr["next", "agents", "reward"][near], "median")
+    # c_i: each agent's median local reward over the whole dataset
+    want = SurrogateRewardClipping.fit(tr["next", "agents", "reward"], "median")
     torch.testing.assert_close(trainer.src.clip, want.clip)
     # each agent's Q-bar target is its own surrogate of its own segment
     rows = truncated_value_targets(tr, st, trainer.spec.n_greens)
@@ -574,59 +389,48 @@ def test_checkpoints_older_than_the_new_fields_resume_as_they_were_trained(small
                                                                           tmp_path):
     root, sc = small_dataset
     plan = sc.current_plan()
-    new = ("src_fit", "src_near_s", "tv_states", "tv_weights", "deviation_penalty",
-           "bc_weight", "critic_warmup", "bounded_projection", "critic_action")
+    new = ("bounded_projection", "critic_action", "critic_ensemble", "target_noise_s",
+           "policy_delay", "cycle_step_s", "discount")
 
-    def age(out):  # remove the new fields (and buffers) from the checkpoint, as one written
-        ck = torch.load(out / "checkpoint.pt", weights_only=True)  # before them
-        ck["config"] = {k: v for k, v in ck["config"].items() if k not in new}
+    def age(out, drop=(), **removed):  # a checkpoint written before the new fields (and
+        ck = torch.load(out / "checkpoint.pt", weights_only=True)  # buffers) and ``drop``, by
+        ck["config"] = {k: v for k, v in ck["config"].items()      # a version with ``removed``
+                        if k not in new + tuple(drop)} | removed
         # and the networks' names before the loss wrapped them in TensorDictModules
         ck["loss"] = {k.replace("_params.module.", "_params."): v for k, v in ck["loss"].items()
                       if "action_norm" not in k and ".dev_" not in k}
         assert not any(".module." in k for k in ck["loss"])
         torch.save(ck, out / "checkpoint.pt")
 
-    # what runs before the new fields were trained with (whatever today's defaults are)
-    cfg = OfflineConfig(components=("bounded",), iterations=1, eval_every=1, batch_size=8,
-                        bounded_projection="centered", critic_action="max_green")
+    # what runs before the new fields were trained with (the paper preset's values)
+    cfg = paper_config(components=("bounded",), iterations=1, eval_every=1, batch_size=8)
     OfflineTrainer(root, plan, cfg, tmp_path / "a").train()
-    age(tmp_path / "a")
-    for field_, value in (("bounded_projection", "exact"), ("critic_action", "deviation")):
+    age(tmp_path / "a", eval_seeds=[1, 2], scenario="arterial5", torch_threads=1,
+        ba_mode="joint", mask_last_greens=True)  # removed fields at the behaviour kept
+    for field_, value in (("bounded_projection", "exact"), ("critic_action", "deviation"),
+                          ("critic_ensemble", 2)):
         with pytest.raises(ValueError, match=field_):
             OfflineTrainer(root, plan, dataclasses.replace(cfg, **{field_: value}),
                            tmp_path / "a")
     assert OfflineTrainer(root, plan, dataclasses.replace(cfg, iterations=2),
                           tmp_path / "a").train()[-1]["iteration"] == 2
-    # a tv run then evaluated Q-bar at the cycle start: it resumes only with that setting
-    tv = dataclasses.replace(cfg, components=("bounded", "tv"), tv_states="cycle_start")
-    OfflineTrainer(root, plan, tv, tmp_path / "b").train()
-    age(tmp_path / "b")
+    # a run of a removed option is refused, named, not resumed with other behaviour
+    OfflineTrainer(root, plan, cfg, tmp_path / "b").train()
+    age(tmp_path / "b", bc_weight=0.4)
+    with pytest.raises(ValueError, match=r"removed options \{'bc_weight': 0.4\}.*1b72e47"):
+        OfflineTrainer(root, plan, cfg, tmp_path / "b")
+    # a tv run of that time evaluated Q-bar at the cycle start: refused too
+    tv = dataclasses.replace(cfg, components=("bounded", "tv"))
+    OfflineTrainer(root, plan, tv, tmp_path / "c").train()
+    age(tmp_path / "c", drop=("tv_states",))
     with pytest.raises(ValueError, match="tv_states"):
-        OfflineTrainer(root, plan, dataclasses.replace(tv, tv_states="phase_start"),
-                       tmp_path / "b")
-    assert OfflineTrainer(root, plan, tv, tmp_path / "b").state.iteration == 1
-
-
-def test_trainer_learns_the_plan_step_and_the_policy_keeps_it(small_dataset, tmp_path):
-    root, sc = small_dataset
-    cfg = OfflineConfig(iterations=20, eval_every=20, batch_size=8, bounded_projection="exact",
-                        critic_action="deviation", plan_step_s=8.0, lr_plan_step=0.05)
-    trainer = OfflineTrainer(root, sc.current_plan(), cfg, tmp_path / "m")
-    trainer.train()
-    shift = trainer.actors.plan_shift.detach()
-    assert shift.abs().max() > 0.1  # moved at its own rate (lr_actor alone: <= 20 * 1e-4)
-    policy = load_policy(tmp_path / "m" / "policy.pt")
-    assert policy.actors.plan_step_s == 8.0
-    torch.testing.assert_close(policy.actors.plan_shift, shift)
-    obs = torch.randn(4, *trainer.data["agents", "observation"].shape[1:])
-    with torch.no_grad():
-        torch.testing.assert_close(policy.actors(obs), trainer.actors(obs))
+        OfflineTrainer(root, plan, tv, tmp_path / "c")
 
 
 def test_trainer_learns_the_cycle_step_and_the_policy_runs_it_rounded(small_dataset, tmp_path):
     root, sc = small_dataset
     plan = sc.current_plan()
-    cfg = OfflineConfig(iterations=20, eval_every=20, batch_size=8, bounded_projection="exact",
+    cfg = paper_config(iterations=20, eval_every=20, batch_size=8, bounded_projection="exact",
                         critic_action="deviation", cycle_step_s=12.0, lr_plan_step=0.05)
     trainer = OfflineTrainer(root, plan, cfg, tmp_path / "m")
     trainer.train()

@@ -10,7 +10,6 @@ from hypothesis import strategies as st
 from tensordict import TensorDict
 
 from tsc_algos.nes import (
-    NESConfig,
     NESLoss,
     PerturbationSampler,
     PlanGeometry,
@@ -18,7 +17,6 @@ from tsc_algos.nes import (
     centered_ranks,
     integer_members,
 )
-from tsc_algos.nes.loss import adapted_sigma
 from tsc_algos.nes.perturbation import apply_perturbation
 from tsc_env.plan import IntersectionProgram, Phase, SignalPlan
 
@@ -140,27 +138,6 @@ def test_one_sgd_step_reproduces_the_papers_update():
     eps = batch["perturbation"] / sigma
     expected = theta0 + alpha / (20 * sigma) * (batch["shaped_fitness"][:, None] * eps).sum(0)
     torch.testing.assert_close(loss.theta.detach(), expected)
-
-
-def test_adapted_sigma_grows_when_the_far_members_win_and_shrinks_when_the_near_ones_do():
-    """SNES's rule on a hand-made generation: log sigma moves by (eta / 2) sum u_i (r_i - 1)."""
-    delta = torch.tensor([[3.0, 0.0], [-3.0, 0.0], [1.0, 0.0], [-1.0, 0.0]], dtype=torch.float64)
-    far_wins = torch.tensor([0.5, 1 / 6, -1 / 6, -0.5], dtype=torch.float64)
-    r = torch.tensor([9.0, 9.0, 1.0, 1.0]) / 5.0  # squared norms over their mean
-    expected = 2.0 * torch.exp(0.15 * (far_wins * (r - 1)).sum())
-    assert adapted_sigma(2.0, delta, far_wins, 0.3) == pytest.approx(float(expected))
-    assert adapted_sigma(2.0, delta, far_wins, 0.3) > 2.0
-    assert adapted_sigma(2.0, delta, -far_wins, 0.3) < 2.0
-    assert adapted_sigma(2.0, delta, far_wins, 0.0) == 2.0
-    # scale-free: the same generation in other units moves sigma by the same factor
-    assert adapted_sigma(2.0, 10 * delta, far_wins, 0.3) == pytest.approx(float(expected))
-
-
-def test_sigma_lr_is_nes_only_and_finite():
-    with pytest.raises(ValueError, match=r"sigma_lr=-0\.1"):
-        NESConfig(sigma_lr=-0.1)
-    with pytest.raises(ValueError, match="CMA-ES adapts its own"):
-        NESConfig(method="cmaes", sigma_lr=0.3)
 
 
 def test_loss_keys_are_configurable():

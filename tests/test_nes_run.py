@@ -10,7 +10,6 @@ import os
 
 import numpy as np
 import pytest
-import torch
 from conftest import assert_run_environment
 
 from tsc_algos.cli import main
@@ -94,29 +93,6 @@ def test_resume_from_checkpoint_matches_uninterrupted_run(tiny_scenario, tmp_pat
                    out_dir=tmp_path)
 
 
-def test_adapted_sigma_drives_the_sampler_and_resumes(tiny_scenario, tmp_path):
-    """With sigma_lr, each generation samples at the sigma the previous one left, and a resumed
-    run carries on with it (the sigma and the rescaled learning rate) exactly."""
-    ev = make_evaluator("sequential", tiny_scenario)
-    cfg = dataclasses.replace(TINY, sigma_lr=0.5, budget=12)
-    full, full_plan = run(tiny_scenario, ev, cfg)
-    sigmas = [row["sigma"] for row in full.state.history]
-    assert sigmas[0] == cfg.sigma and len(set(sigmas)) == 3  # it moved every generation
-    assert full.sampler.sigma == full.sigma == pytest.approx(float(full.loss.sigma))
-    assert full.optimizer.param_groups[0]["lr"] == pytest.approx(
-        cfg.lr * (full.sigma / cfg.sigma) ** 2)
-
-    def stop_after_second(row):
-        if row["generation"] == 1:
-            raise Interrupt
-
-    with pytest.raises(Interrupt):
-        run(tiny_scenario, ev, cfg, out_dir=tmp_path, on_generation=stop_after_second)
-    resumed, resumed_plan = run(tiny_scenario, ev, cfg, out_dir=tmp_path)
-    assert resumed.state.history == full.state.history
-    assert resumed.sigma == full.sigma and resumed_plan == full_plan
-
-
 def die_once(marker: str, reading, spec):
     """An observation that kills its worker process the first time it is called."""
     if not os.path.exists(marker):
@@ -181,35 +157,3 @@ def test_cli_search_starts_from_websters_plan(tmp_path, capsys, short_arterial5_
     assert not (tmp_path / "bad").exists()
 
 
-def test_recorded_queries_can_be_jittered_per_cycle(tiny_scenario, tmp_path):
-    """``record_jitter_s``: every recorded query runs its member's plan with zero-sum noise per
-    cycle, so the dataset's greens vary within an episode while each intersection keeps the
-    member's cycle; without it each episode's greens are its plan's in every cycle. A run whose
-    queries are not recorded refuses the option, naming it."""
-    from tsc_algos.data import OfflineDataset
-    from tsc_algos.nes.run import run_nes
-
-    cfg = dataclasses.replace(TINY, budget=4)
-    greens = {}
-    for jitter in (0.0, 2.0):
-        out = tmp_path / f"j{jitter}"
-        run_nes(tiny_scenario, out, dataclasses.replace(cfg, record_jitter_s=jitter),
-                evaluator="sequential")
-        tr, _ = OfflineDataset.open(out / "dataset").load()
-        greens[jitter] = (tr["episode"], tr["agents", "action"], tr["agents", "phase_mask"])
-    ep0, act0, real = greens[0.0]
-    ep2, act2, _ = greens[2.0]
-    assert torch.equal(ep0, ep2) and len(set(ep0.tolist())) == 4
-    for e in set(ep0.tolist()):
-        plain, jit = act0[ep0 == e], act2[ep2 == e]
-        assert (plain == plain[:1]).all()                      # one fixed plan per episode
-        # the same member's cycle at every intersection (generation 1: the same members)
-        torch.testing.assert_close((jit * real[ep2 == e]).sum(-1),
-                                   (plain * real[ep0 == e]).sum(-1))
-    assert (act2 != act0).any()
-    assert any(not (act2[ep2 == e] == act2[ep2 == e][:1]).all() for e in set(ep2.tolist()))
-    with pytest.raises(ValueError, match=r"record_jitter_s=2\.0.*not recorded"):
-        run_nes(tiny_scenario, tmp_path / "norec", dataclasses.replace(cfg, record_jitter_s=2.0),
-                evaluator="sequential", record=False)
-    with pytest.raises(ValueError, match="record_jitter_s=-1"):
-        NESConfig(record_jitter_s=-1)

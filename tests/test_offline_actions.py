@@ -5,8 +5,7 @@
 - the exact actor reaches every feasible deviation (the centred tanh caps it at delta (n-1)/n)
   and never leaves the plan's green bounds, so what the env runs is the actor's output rounded
   to whole seconds (no clip-back), on every agent and step of a real episode;
-- the critics see ``(a - base) / delta`` or standardized greens when asked, and the trainer's
-  checkpoints written before these options resume as they were trained.
+- the critics see ``(a - base) / delta`` or ``a / max green`` as asked.
 """
 
 from __future__ import annotations
@@ -15,7 +14,7 @@ import numpy as np
 import pytest
 import torch
 
-from tests.conftest import reference_tau, untrained_bounded_actors
+from tests.conftest import paper_config, reference_tau, untrained_bounded_actors
 from tsc_algos.maddpg.modules import BoundedActors, Normalizer, project_zero_sum_box
 from tsc_env import CycleSignalEnv
 
@@ -147,13 +146,13 @@ def test_the_env_runs_the_exact_actors_output_rounded_without_clip_back(short_ar
 
 def test_critics_see_deviations_in_the_chosen_units(tmp_path, request):
     small = request.getfixturevalue("noisy_dataset")
-    from tsc_algos.maddpg import OfflineConfig, OfflineTrainer
+    from tsc_algos.maddpg import OfflineTrainer
 
     root, sc = small
     plan = sc.current_plan()
     seen = {}
-    for mode in ("max_green", "deviation", "standardize"):
-        cfg = OfflineConfig(components=("bounded",), iterations=2, eval_every=2, batch_size=8,
+    for mode in ("max_green", "deviation"):
+        cfg = paper_config(components=("bounded",), iterations=2, eval_every=2, batch_size=8,
                             critic_action=mode, bounded_projection="exact")
         t = OfflineTrainer(root, plan, cfg, tmp_path / mode)
         assert np.isfinite(t.train()[-1]["loss_value"])
@@ -163,9 +162,8 @@ def test_critics_see_deviations_in_the_chosen_units(tmp_path, request):
     torch.testing.assert_close(seen["deviation"][real], torch.ones(int(real.sum())))
     scale = max(max(p.max_green_s) for p in plan)  # a / the largest maximum green
     torch.testing.assert_close(seen["max_green"][real] * scale, (t.actor.base + 5.0)[real])
-    assert torch.all(seen["standardize"][~real] == 0)
     with pytest.raises(ValueError, match="critic_action"):
-        OfflineConfig(critic_action="seconds")
+        paper_config(critic_action="seconds")
 
 
 def test_free_actor_moves_each_cycle_and_its_policy_runs_in_own_cycle_mode(short_arterial5,

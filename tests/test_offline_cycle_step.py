@@ -20,11 +20,11 @@ import math
 import numpy as np
 import pytest
 import torch
-from conftest import exact_actors_3x2, reference_tau, untrained_bounded_actors
+from conftest import exact_actors_3x2, paper_config, reference_tau, untrained_bounded_actors
 
 from tsc_algos.data import explore
 from tsc_algos.data.collect import episode_cycle_plan
-from tsc_algos.maddpg import BoundedActors, Normalizer, OfflineConfig
+from tsc_algos.maddpg import BoundedActors, Normalizer
 from tsc_algos.maddpg.modules import project_zero_sum_box
 from tsc_algos.maddpg.policy import export_policy, load_policy
 from tsc_env.rollout import controller_env
@@ -103,9 +103,9 @@ def test_bad_cycle_step_settings_are_refused():
                       min_greens=torch.tensor([[10.0] * 3, [80.0, 30.0, 0.0]]),
                       cycle_step_s=5.0)
     with pytest.raises(ValueError, match=r"cycle_step_s=5\.0 needs the bounded component"):
-        OfflineConfig(cycle_step_s=5.0)
-    with pytest.raises(ValueError, match=r"cycle_step_s=-1\.0; expected >= 0"):
-        OfflineConfig(cycle_step_s=-1.0, bounded_projection="exact")
+        paper_config(cycle_step_s=5.0)
+    with pytest.raises(ValueError, match=r"cycle_step_s=-1\.0; expected a finite number >= 0"):
+        paper_config(cycle_step_s=-1.0, bounded_projection="exact")
 
 
 def test_the_exported_policy_runs_on_its_learned_shared_cycle(short_arterial5, tmp_path):

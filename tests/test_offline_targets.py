@@ -1,17 +1,17 @@
-"""The offline stage's targets and extra loss terms on hand-made tensors, expected values by hand:
-Q-bar at the recorded phase-start states, each agent's own SRC+TV target, the phase weights,
-SRC's near-base fit, the per-state deviation penalty and TD3+BC's behaviour cloning."""
+"""The offline stage's targets and loss terms on hand-made tensors, expected values by hand:
+Q-bar at the recorded phase-start states, each agent's own SRC+TV target, the actor's term and
+the time discount."""
 
 from __future__ import annotations
 
 import pytest
 import torch
+from conftest import paper_config
 from tensordict import TensorDict
 from torch import nn
 
 from tsc_algos.data.transforms import (
     SurrogateRewardClipping,
-    episodes_near_plan,
     phase_start_steps,
     truncated_value_regression_targets,
     truncated_value_targets,
@@ -62,32 +62,11 @@ def tv_batch(B=2):
 
 
 def test_qbar_is_evaluated_at_the_phase_start_states():
-    got = tv_loss(qbar_at_phase_starts=True).cycle_reward(tv_batch())
+    got = tv_loss().cycle_reward(tv_batch())
     # r_j = scale * sum_p w_jp * (100 j + 10 p + b), w the base shares
     want = 2.0 * torch.tensor([[0.5 * 0 + 0.5 * 10, 0.25 * 100 + 0.75 * 110, 200.0],
                                [0.5 * 1 + 0.5 * 11, 0.25 * 101 + 0.75 * 111, 201.0]])
     torch.testing.assert_close(got, want)
-    # the old form: the cycle's start state (id 7 + b) for every agent and phase
-    old = tv_loss(qbar_at_phase_starts=False).cycle_reward(tv_batch())
-    torch.testing.assert_close(old, 2.0 * torch.tensor([[7.0] * 3, [8.0] * 3]))
-
-
-def test_phase_weight_forms():
-    td = tv_batch()
-    base = tv_loss(tv_weights="base").tv_phase_weights(td)[0]
-    torch.testing.assert_close(base, torch.tensor([[0.5, 0.5], [0.25, 0.75], [1.0, 0.0]]))
-    # paper: (b_p + L_p) / C_j(a) = base share * C_base / C_j(a), each intersection's own
-    # cycle C_j(a) (70, 60, 50 s; the batch's recorded 80-s cycle_s is not used)
-    paper = tv_loss(tv_weights="paper").tv_phase_weights(td)[0]
-    torch.testing.assert_close(paper, torch.tensor([[30 / 70, 30 / 70], [15 / 60, 45 / 60],
-                                                    [50 / 50, 0.0]]))
-    # action: (a_p + L_p) / C_j(a), padded greens 0: every intersection's weights sum to 1
-    action = tv_loss(tv_weights="action").tv_phase_weights(td)[0]
-    torch.testing.assert_close(action, torch.tensor([[50 / 70, 20 / 70], [25 / 60, 35 / 60],
-                                                     [50 / 50, 0.0]]))
-    torch.testing.assert_close(action.sum(-1), torch.ones(N))
-    with pytest.raises(ValueError, match="tv_weights"):
-        tv_loss(tv_weights="bogus")
 
 
 def one_cycle():
@@ -157,24 +136,6 @@ def near_data():
                        "episode": torch.tensor([0, 0, 1, 1, 2, 2])}, batch_size=[6])
 
 
-def test_src_near_base_is_the_quantile_over_the_chosen_episodes_only():
-    tr = near_data()
-    near, dist = episodes_near_plan(tr, BASE[:2], 5.0)
-    assert near.tolist() == [True] * 4 + [False] * 2
-    assert dist.tolist() == [0, 0, 4, 4, 8, 8]
-    src = SurrogateRewardClipping.fit(tr["next", "agents", "reward"], "median", where=near)
-    # median of [-1, -2, -3, -4] and of [-10, -20, -30, -40] (torch.quantile interpolates)
-    torch.testing.assert_close(src.clip, torch.tensor([-2.5, -25.0]))
-    q3 = SurrogateRewardClipping.fit(tr["next", "agents", "reward"], "q3", where=near)
-    torch.testing.assert_close(q3.clip, torch.tensor([-1.75, -17.5]))
-    # the whole dataset (the default) is pulled down by episode 2
-    torch.testing.assert_close(SurrogateRewardClipping.fit(tr["next", "agents", "reward"]).clip,
-                               torch.tensor([-3.5, -35.0]))
-    assert episodes_near_plan(tr, BASE[:2], 3.0)[0].tolist() == [True] * 2 + [False] * 4
-    with pytest.raises(ValueError, match="no rows"):
-        SurrogateRewardClipping.fit(tr["next", "agents", "reward"], where=torch.zeros(6) > 0)
-
-
 def constant_actor_loss(**kwargs):
     """A loss whose bounded actors output fixed greens (delta = 5 s): tanh outputs
     [0.6, -0.2] -> d = 2.5 * [0.4, -0.4] = [1, -1] for agent 0, [0.2, -0.2] -> [0.5, -0.5] for
@@ -210,36 +171,20 @@ def test_constant_actors_by_hand():
     torch.testing.assert_close(a, torch.tensor([[31.0, 19.0], [25.5, 24.5], [40.0, 0.0]]))
 
 
-def test_deviation_penalty_by_hand():
-    out = constant_actor_loss(deviation_penalty=3.0)(small_batch())
-    # ((d / delta)^2) over the 5 real greens: (0.2^2 * 2 + 0.1^2 * 2 + 0) / 5 = 0.02
-    torch.testing.assert_close(out["loss_deviation"], torch.tensor(3.0 * 0.02))
-    assert constant_actor_loss()(small_batch()).get("loss_deviation", None) is None
-    with pytest.raises(ValueError, match="deviation_penalty"):
-        constant_actor_loss(deviation_penalty=-1.0)
-
-
-def test_behaviour_cloning_by_hand():
-    loss = constant_actor_loss(bc_weight=0.4)
-    td = small_batch(offset=2.0)          # data greens = base + 2 s (agent 2: 42 s)
+def test_actor_term_is_minus_each_agents_q_of_its_own_deviation():
+    loss = constant_actor_loss()
+    td = small_batch(offset=2.0)
     out = loss(td)
-    # mu - a: agent 0 (-1, -3), agent 1 (-1.5, -2.5), agent 2 (-2), in units of delta = 5:
-    # (0.04 + 0.36 + 0.09 + 0.25 + 0.16) / 5 = 0.18
-    torch.testing.assert_close(out["loss_bc"], torch.tensor(0.4 * 0.18))
-    # TD3+BC's actor term: - mean Q / mean |Q| of the deviated actions
     obs, act = td["agents", "observation"], td["agents", "action"]
     mine = loss.actions(obs)
     q = []
     with loss.value_network_params.to_module(loss.value_network):
-        for i in range(N):
+        for i in range(N):  # agent i's greens from its actor, the others' from the data
             a_i = act.clone()
             a_i[:, i] = mine[:, i]
             q.append(loss.value_network(obs, a_i)[:, i])
-    q = torch.stack(q, -1)
-    torch.testing.assert_close(out["loss_actor"], -q.mean() / q.abs().mean())
-    plain = constant_actor_loss()(td)
-    assert plain.get("loss_bc", None) is None
-    torch.testing.assert_close(plain["loss_actor"], -q.mean())
+    torch.testing.assert_close(out["loss_actor"], -torch.stack(q, -1).mean())
+    assert sorted(k for k in out.keys() if k.startswith("loss_")) == ["loss_actor", "loss_value"]  # noqa: SIM118
 
 
 def test_time_discount_counts_each_cycle_for_the_seconds_it_lasts():
@@ -284,8 +229,7 @@ def test_time_discount_counts_each_cycle_for_the_seconds_it_lasts():
 
 @pytest.mark.parametrize("bad", [0.0, -0.5, 1.2, float("nan"), "0.9", True])
 def test_a_discount_factor_outside_0_1_is_refused(bad):
-    from tsc_algos.maddpg import OfflineConfig
 
     with pytest.raises(ValueError, match=r"gamma=.*expected a discount factor in \(0, 1\]"):
-        OfflineConfig(gamma=bad)
-    assert OfflineConfig(gamma=1.0).gamma == 1.0
+        paper_config(gamma=bad)
+    assert paper_config(gamma=1.0).gamma == 1.0

@@ -110,12 +110,6 @@ def test_every_augmented_row_is_what_the_env_ran_from_that_state(offset_episode)
         assert seen["started late"]
 
 
-def test_per_agent_augmentation_refuses_offsets(offset_episode):
-    *_, tr, st = offset_episode
-    with pytest.raises(ValueError, match=r"per_agent.*offsets.*joint"):
-        BatchAugmentation(5, mode="per_agent").expand(tr, st)
-
-
 def test_tables_without_delays_augment_as_cycles_that_start_together(offset_episode):
     """Tables recorded before the delays were (no field) read as delay 0, the rule for plans
     without offsets: the rows are those of the same tables with every delay set to 0."""

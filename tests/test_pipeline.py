@@ -11,8 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import torch
-from conftest import assert_run_environment
+from conftest import assert_run_environment, paper_config
 
 from tsc_algos.cli import main
 from tsc_algos.data import OfflineDataset
@@ -58,8 +57,8 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
     report = (out / "report.md").read_text()
     for name in ("current plan", STAGE1, "offline MADDPG", "webster", "actuated"):
         assert f"| {name} " in report
-    assert ("Preset: **default**, with budget=20, iterations=4, eval_every=2, "
-            "explore_episodes=2." in report)
+    assert ("Preset: **default**, with budget=20, explore_episodes=2, iterations=4, "
+            "eval_every=2." in report)
     queries = json.loads((out / "summary.json").read_text())["nes"]["queries"]
     assert 0 < queries <= 20  # whole CMA-ES generations within the budget
     assert f"Stage 1: CMA-ES with offsets, {queries} queries (budget 20" in report
@@ -159,46 +158,6 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
         assert line.split(" | ")[1].startswith(f"{w.mean():.2f} ± "), (line, w)
 
 
-def test_pipeline_with_members_ships_the_ensemble_chosen_on_validation(short_user_model,
-                                                                      tmp_path):
-    """``--members 2``: two runs (training seeds 0 and 1000), each checkpoint their ensemble,
-    evaluated on the validation seeds; the best one is shipped and reported."""
-    out = tmp_path / "pipe"
-    scenario = str(short_user_model)
-    assert main(["pipeline", "--scenario", scenario, "--budget", "20", "--iterations", "4",
-                 "--eval-every", "2", "--explore-episodes", "0", "--members", "2",
-                 "--baselines", "webster", "--workers", "2", "--out", str(out)]) == 0
-    marl = out / "marl"
-    for k, seed in enumerate((0, 1000)):
-        ck = torch.load(marl / f"member{k}" / "checkpoint.pt", weights_only=True)
-        assert ck["config"]["seed"] == seed and ck["iteration"] == 4
-    curve = json.loads((marl / "ensemble2" / "curve.json").read_text())
-    assert [r["iteration"] for r in curve] == [2, 4]
-    assert not (marl / "curve.json").exists()  # no single run's curve to mistake for it
-    best = min(curve, key=lambda r: (r["waiting_time_s"], r["iteration"]))
-    assert (marl / "chosen.pt").read_bytes() == Path(best["policy"]).read_bytes()
-    chosen = torch.load(marl / "chosen.pt", weights_only=True)
-    assert chosen["kind"] == "ensemble"
-    it = best["iteration"]
-    assert chosen["info"]["members"] == [str(marl / f"member{k}" / f"policy-{it:06d}.pt")
-                                         for k in range(2)]
-    # the curve's number is the ensemble's own mean over the validation seeds
-    policy = load_policy(marl / "chosen.pt")
-    sc = get_scenario(scenario)
-    val = [policy_episode(sc, policy, s)[0]["waiting_time_s"] for s in VALIDATION_SEEDS]
-    assert np.mean(val) == pytest.approx(best["waiting_time_s"], rel=1e-9)
-    report = (out / "report.md").read_text()
-    assert "the ensemble of 2 members (training seeds [0, 1000])" in report
-    assert f"- update {best['iteration']}: {best['waiting_time_s']:.2f} s (chosen)" in report
-    # run again: every stage resumes (members trained, ensembles evaluated), the same choice
-    shipped = (marl / "chosen.pt").read_bytes()
-    assert main(["pipeline", "--scenario", scenario, "--budget", "20", "--iterations", "4",
-                 "--eval-every", "2", "--explore-episodes", "0", "--members", "2",
-                 "--baselines", "webster", "--workers", "2", "--out", str(out)]) == 0
-    assert json.loads((marl / "ensemble2" / "curve.json").read_text()) == curve
-    assert (marl / "chosen.pt").read_bytes() == shipped
-
-
 def test_checkpoint_choice_is_the_lowest_validation_mean():
     from tsc_algos.pipeline import choose_checkpoint
 
@@ -229,13 +188,12 @@ def test_validation_seeds_must_not_overlap_the_reported_seeds():
                                         ("cycle_step_s", float("inf")),
                                         ("explore_episodes", -3), ("explore_episodes", 2.5),
                                         ("discount", "seconds"), ("gamma", 0.0),
-                                        ("gamma", 1.5), ("members", 0), ("members", True),
-                                        ("members", 1.5)])
+                                        ("gamma", 1.5)])
 def test_bad_exploration_settings_are_refused_before_any_stage_runs(field_, bad, tmp_path):
     from tsc_algos.pipeline import PipelineConfig, run_pipeline
 
     with pytest.raises(ValueError, match=rf"{field_}={bad!r}"):
-        PipelineConfig(**{field_: bad})
+        PipelineConfig().replace(**{field_: bad})
     with pytest.raises(ValueError, match=field_):  # nothing written: NES never started
         run_pipeline("arterial5", tmp_path / "p", **{field_: bad})
     assert not (tmp_path / "p").exists()
@@ -245,18 +203,13 @@ def test_presets_are_the_shipped_recipe_and_the_papers_method():
     """``default`` is ``PipelineConfig()`` (CMA-ES with offsets, exploration, the shipped
     stage 2); ``paper`` is NES on one shared cycle and ``tsc train-offline``'s (the paper's)
     stage 2 from the NES queries alone; the report names the nearest preset and what differs."""
-    from tsc_algos.maddpg.trainer import OfflineConfig
     from tsc_algos.pipeline import PRESETS, PipelineConfig, describe_preset, preset_config
 
     assert PRESETS["default"] == PipelineConfig()
     assert (PipelineConfig().method, PipelineConfig().offsets) == ("cmaes", True)
     paper = PRESETS["paper"]
     assert (paper.method, paper.offsets, paper.explore_episodes) == ("nes", False, 0)
-    stage2, defaults = paper.offline_config(), OfflineConfig()
-    for name in ("components", "delta_s", "bounded_projection", "critic_action",
-                 "critic_ensemble", "target_noise_s", "policy_delay", "cycle_step_s",
-                 "discount", "gamma", "iterations", "mean_deviation_weight"):
-        assert getattr(stage2, name) == getattr(defaults, name), name
+    assert paper.offline_config() == paper_config(seed=paper.seed)
     assert describe_preset(PipelineConfig()) == ("default", {})
     assert describe_preset(preset_config("paper", delta_s=7.0)) == ("paper", {"delta_s": 7.0})
     assert describe_preset(PipelineConfig(method="nes", offsets=False)) == (
@@ -266,17 +219,17 @@ def test_presets_are_the_shipped_recipe_and_the_papers_method():
 
 
 def test_cli_preset_sets_the_defaults_and_options_override_it():
-    from tsc_algos.cli import parse_args
-    from tsc_algos.config_cli import config_from_args
-    from tsc_algos.pipeline import PRESETS, PipelineConfig
+    from tsc_algos.cli import parse_args, pipeline_config_from_args
+    from tsc_algos.pipeline import PRESETS
 
     def config(*argv):
-        return config_from_args(PipelineConfig, parse_args(["pipeline", *argv]))
+        return pipeline_config_from_args(parse_args(["pipeline", *argv]))
 
     assert config() == PRESETS["default"]
     assert config("--preset", "paper") == PRESETS["paper"]
     got = config("--preset", "paper", "--delta-s", "7", "--explore-episodes", "3")
-    assert got == dataclasses.replace(PRESETS["paper"], delta_s=7.0, explore_episodes=3)
+    assert got == PRESETS["paper"].replace(delta_s=7.0, explore_episodes=3)
+    assert got.offline.delta_s == 7.0 and got.offline.gamma == 0.9
     # today's recipe on the paper's search: NES, then the shipped stage 2
     assert config("--method", "nes", "--no-offsets") == dataclasses.replace(
         PRESETS["default"], method="nes", offsets=False)

@@ -25,9 +25,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from conftest import paper_config
 
 from tsc_algos.data import OfflineDataset, PlanSource, collect
-from tsc_algos.maddpg import OfflineConfig, OfflineTrainer
+from tsc_algos.maddpg import OfflineTrainer
 from tsc_algos.nes import NESConfig
 from tsc_algos.nes.run import run_nes
 from tsc_env.plan import SignalPlan
@@ -234,11 +235,11 @@ def test_collection_killed_with_its_pool_resumes_to_the_uninterrupted_dataset(ti
 
 # -- offline training -----------------------------------------------------------------------------
 
-TRAIN = OfflineConfig(iterations=30, eval_every=10, batch_size=32, seed=0)
+TRAIN = paper_config(iterations=30, eval_every=10, batch_size=32, seed=0)
 
 _TRAIN_SCRIPT = """
 import tsc_algos.maddpg.trainer as T
-from tsc_algos.maddpg import OfflineConfig, OfflineTrainer
+from tsc_algos.maddpg import OFFLINE_PRESETS, OfflineTrainer
 from tsc_env.plan import SignalPlan
 dataset, out, kill_at, where = sys.argv[3], sys.argv[4], int(sys.argv[5]), sys.argv[6]
 real_write = T.atomic_write_text
@@ -253,7 +254,8 @@ def progress(it, logs):  # where == "step": die right after gradient step kill_a
         os.kill(os.getpid(), signal.SIGKILL)
 
 T.atomic_write_text = write
-cfg = OfflineConfig(iterations=30, eval_every=10, batch_size=32, seed=0)
+cfg = dataclasses.replace(OFFLINE_PRESETS["paper"], iterations=30, eval_every=10, batch_size=32,
+                          seed=0)
 OfflineTrainer(dataset, sc.current_plan(), cfg, out).train(progress=progress)
 """
 

@@ -12,14 +12,13 @@ import re
 import numpy as np
 import pytest
 import torch
-from conftest import exact_actors_3x2, reference_tau
+from conftest import exact_actors_3x2, paper_config, reference_tau
 from tensordict import TensorDict
 
 from tsc_algos.maddpg import (
     BoundedActors,
     CentralCritics,
     Normalizer,
-    OfflineConfig,
     OfflineMADDPGLoss,
     OfflineTrainer,
     UnboundedActors,
@@ -62,17 +61,16 @@ def test_nearest_feasible_of_free_and_unbounded_actors_clips_each_green():
     torch.testing.assert_close(got, torch.tensor([[90.0, 10.0, 50.0]]))
 
 
-def smoothing_loss(noise_s: float, clip_s: float | None = None, seed: int = 0):
+def smoothing_loss(noise_s: float, seed: int = 0):
     actors = exact_actors_3x2(delta=5.0, raw=((0.5, -0.3, 0.1), (0.2, -0.2)))
     critics = CentralCritics(2, 3, 3, Normalizer(torch.zeros(2, 3), torch.ones(2, 3)), 120.0,
                              hidden=(8,))
     gen = torch.Generator().manual_seed(seed)
-    return OfflineMADDPGLoss(actors, critics, target_noise_s=noise_s,
-                             target_noise_clip_s=clip_s, noise_generator=gen)
+    return OfflineMADDPGLoss(actors, critics, target_noise_s=noise_s, noise_generator=gen)
 
 
 def test_smoothed_target_actions_are_feasible_noisy_and_seeded():
-    loss = smoothing_loss(3.0, 4.0)
+    loss = smoothing_loss(3.0)
     obs = torch.zeros(64, 2, 3)
     clean = loss.actions(obs, target=True)
     noisy = loss.smoothed(clean)
@@ -85,12 +83,14 @@ def test_smoothed_target_actions_are_feasible_noisy_and_seeded():
         torch.testing.assert_close(d_noisy.sum(-1), d_clean.sum(-1), atol=1e-4, rtol=0)
         assert bool((d_noisy.abs() <= 5.0 + 1e-4).all())
     assert bool((noisy[:, 1, 2] == 0).all())          # the padded green stays 0
-    # the noise is clipped: with a huge sigma every green moves by at most clip (before the
-    # projection, which here only ever brings it closer to the clean action's set)
-    wide = smoothing_loss(100.0, 0.5).smoothed(clean)
-    assert float((wide - clean).abs().max()) <= 2 * 0.5 + 1e-4
+    # the noise is clipped at 2.5 sigma (TD3's 0.5 for 0.2): with a huge sigma no green moves
+    # by more than twice that (before the projection, which only brings it closer to the
+    # clean action's set), and with a small one by more than 2 x 2.5 x 0.2 s
+    tight = smoothing_loss(0.2).smoothed(clean)
+    assert float((tight - clean).abs().max()) <= 2 * 2.5 * 0.2 + 1e-4
+    assert smoothing_loss(0.2).target_noise_clip_s == 0.5
     # the same generator seed, the same noise
-    torch.testing.assert_close(smoothing_loss(3.0, 4.0).smoothed(clean), noisy)
+    torch.testing.assert_close(smoothing_loss(3.0).smoothed(clean), noisy)
 
 
 def test_smoothing_changes_the_target_only_when_asked():
@@ -115,24 +115,22 @@ def test_smoothing_changes_the_target_only_when_asked():
 @pytest.mark.parametrize("kwargs, match", [
     ({"target_noise_s": -1.0}, "target_noise_s=-1.0; expected seconds >= 0"),
     ({"target_noise_s": float("nan")}, "target_noise_s=nan"),
-    ({"target_noise_s": 2.0, "target_noise_clip_s": 0.0}, "target_noise_clip_s=0"),
 ])
 def test_bad_smoothing_settings_are_refused(kwargs, match):
     with pytest.raises(ValueError, match=re.escape(match)):
-        smoothing_loss(**{"noise_s": kwargs.pop("target_noise_s"),
-                          "clip_s": kwargs.pop("target_noise_clip_s", None)})
+        smoothing_loss(kwargs["target_noise_s"])
 
 
 @pytest.mark.parametrize("value", [0, 1.5, True, -2])
 def test_bad_policy_delay_is_refused(value):
     want = f"policy_delay={value!r}; expected an integer >= 1"
     with pytest.raises(ValueError, match=re.escape(want)):
-        OfflineConfig(policy_delay=value)
+        paper_config(policy_delay=value)
 
 
 def test_negative_target_noise_in_the_config_is_refused():
-    with pytest.raises(ValueError, match=re.escape("target_noise_s=-0.5; expected >= 0")):
-        OfflineConfig(target_noise_s=-0.5)
+    with pytest.raises(ValueError, match=re.escape("target_noise_s=-0.5; expected a finite")):
+        paper_config(target_noise_s=-0.5)
 
 
 def snapshot(params):
@@ -145,13 +143,13 @@ def same(a, b) -> bool:
 
 def test_delayed_actor_updates_move_actors_and_targets_every_dth_step(noisy_dataset, tmp_path):
     root, sc = noisy_dataset
-    cfg = OfflineConfig(components=("bounded", "ba", "src"), iterations=6, eval_every=6,
-                        batch_size=8, bounded_projection="exact", critic_warmup=1,
-                        policy_delay=2, target_noise_s=2.0, scenario=sc.name)
+    cfg = paper_config(components=("bounded", "ba", "src"), iterations=6, eval_every=6,
+                        batch_size=8, bounded_projection="exact",
+                        policy_delay=2, target_noise_s=2.0)
     trainer = OfflineTrainer(root, sc.current_plan(), cfg, tmp_path / "m")
     loss = trainer.loss
     moved = []
-    for _ in range(5):  # update 0: warm-up; then actor updates at 1, 3 (t = 0, 2)
+    for _ in range(5):  # actor updates at 0, 2, 4
         actor, target_actor, critic = (snapshot(loss.actor_network_params),
                                        snapshot(loss.target_actor_network_params),
                                        snapshot(loss.value_network_params))
@@ -159,20 +157,19 @@ def test_delayed_actor_updates_move_actors_and_targets_every_dth_step(noisy_data
         assert not same(critic, snapshot(loss.value_network_params))  # critics every update
         moved.append((not same(actor, snapshot(loss.actor_network_params)),
                       not same(target_actor, snapshot(loss.target_actor_network_params))))
-    # the warm-up moves the targets (of the critics, and the actors' by tau towards
-    # themselves: unchanged), then actors and targets move together every second update
-    assert [m[0] for m in moved] == [False, True, False, True, False]
-    assert [m[1] for m in moved][1:] == [True, False, True, False]
+    # actors and targets move together every second update
+    assert [m[0] for m in moved] == [True, False, True, False, True]
+    assert [m[1] for m in moved] == [True, False, True, False, True]
 
 
 def test_default_td3_options_draw_no_noise_and_step_every_update(noisy_dataset, tmp_path,
                                                                   monkeypatch):
-    """policy_delay=1 and target_noise_s=0 (the defaults): no smoothing is computed (the
+    """policy_delay=1 and target_noise_s=0 (the paper preset's): no smoothing is computed (the
     sampling generator's stream is the one runs before the options had), and the actors and
     their targets move on every update."""
     root, sc = noisy_dataset
-    cfg = OfflineConfig(components=("bounded", "ba", "src"), iterations=3, eval_every=3,
-                        batch_size=8, bounded_projection="exact", scenario=sc.name)
+    cfg = paper_config(components=("bounded", "ba", "src"), iterations=3, eval_every=3,
+                        batch_size=8, bounded_projection="exact")
     trainer = OfflineTrainer(root, sc.current_plan(), cfg, tmp_path / "a")
 
     def refuse(greens):
@@ -192,9 +189,8 @@ def test_value_losses_are_the_full_losses_critic_terms(noisy_dataset, tmp_path):
     """A delayed update computes ``value_losses`` only: the same critic terms as the full loss
     on the same batch (and the same noise), without the actor's."""
     root, sc = noisy_dataset
-    cfg = OfflineConfig(components=("bounded", "ba", "src"), iterations=2, eval_every=2,
-                        batch_size=8, bounded_projection="exact", target_noise_s=2.0,
-                        scenario=sc.name)
+    cfg = paper_config(components=("bounded", "ba", "src"), iterations=2, eval_every=2,
+                        batch_size=8, bounded_projection="exact", target_noise_s=2.0)
     trainer = OfflineTrainer(root, sc.current_plan(), cfg, tmp_path / "m")
     batch = trainer.replay.sample()
     state = trainer.gen.get_state()

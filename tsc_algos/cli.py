@@ -4,13 +4,13 @@ Commands that only need the environment (``scenarios``, ``evaluate``) import no 
 on the base install; algorithm commands import their modules when they run.
 
     tsc scenarios
-    tsc evaluate --scenario arterial5 --plan current --seeds 0 1 2 [--json] [--workers N]
+    tsc evaluate --scenario arterial5 --plan current [--seeds 10000 10001 10002] [--json]
     tsc nes --scenario arterial5 --budget 600 --workers 2 --out runs/nes
-    tsc bench --scenarios arterial5 cologne8 --controllers current webster --seeds 0 1 2
+    tsc bench --scenarios arterial5 cologne8 --controllers current webster actuated
     tsc bench --controllers current policy:runs/marl/policy.pt --faults outage:0.2 outage:0.5
     tsc data info runs/nes/dataset
     tsc train-offline --dataset runs/nes/dataset --base-plan runs/nes/plan.json --out runs/marl
-    tsc ensemble --out runs/ens.pt runs/marl-0/policy.pt runs/marl-1/policy.pt runs/marl-2/policy.pt
+    tsc train-offline --preset paper --dataset runs/nes/dataset --base-plan runs/nes/plan.json
     tsc pipeline --scenario arterial5 --out runs/pipeline
     tsc timespace --scenario arterial5 --plan current --out fig.png [--json]
 """
@@ -20,7 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Collection, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from pathlib import Path
 
 from rich.console import Console
@@ -28,6 +28,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedCo
 from rich.table import Table
 
 from tsc_algos.config_cli import add_config_options, config_from_args
+from tsc_env.seeds import HELDOUT_SEEDS, VALIDATION_SEEDS
 
 console = Console(stderr=True)
 
@@ -232,41 +233,52 @@ def cmd_data_merge(args: argparse.Namespace) -> int:
 
 def cmd_train_offline(args: argparse.Namespace) -> int:
     from tsc_algos.maddpg.trainer import OfflineConfig, OfflineTrainer, process_evaluator
+    from tsc_algos.pipeline import choose_checkpoint
     from tsc_env.plan import SignalPlan
+    from tsc_env.scenarios import get_scenario
+    from tsc_env.util import atomic_write_bytes
 
-    cfg = config_from_args(OfflineConfig, args)
-    evaluate = (process_evaluator(cfg.scenario, args.workers or 2)
+    plan = SignalPlan.load(args.base_plan)
+    cfg, note = config_from_args(OfflineConfig, args).for_plan(plan)
+    if note:
+        console.print(note)
+    evaluate = (process_evaluator(get_scenario(args.scenario), args.workers or 2)
                 if args.evaluate else None)
-    trainer = OfflineTrainer(args.dataset, SignalPlan.load(args.base_plan), cfg, args.out,
-                             evaluate_fn=evaluate)
+    trainer = OfflineTrainer(args.dataset, plan, cfg, args.out, evaluate_fn=evaluate,
+                             validation_seeds=args.validation_seeds,
+                             torch_threads=args.torch_threads)
     with progress_bar() as bar:
         task = bar.add_task("offline MADDPG", total=cfg.iterations,
                             completed=trainer.state.iteration)
         curve = trainer.train(progress=lambda it, logs: bar.update(task, completed=it))
     for row in curve:
-        extra = f", held-out waiting {row['waiting_time_s']:.2f} s" if "waiting_time_s" in row \
-            else ""
+        extra = (f", validation waiting {row['waiting_time_s']:.2f} s"
+                 if "waiting_time_s" in row else "")
         console.print(f"iteration {row['iteration']}: loss_value {row['loss_value']:.4f}{extra}")
-    console.print(f"policy: {Path(args.out) / 'policy.pt'} (use it as policy:PATH in tsc bench)")
+    final = Path(args.out) / "policy.pt"
+    if args.evaluate:
+        chosen = choose_checkpoint(curve)
+        final = Path(args.out) / "chosen.pt"
+        atomic_write_bytes(final, Path(chosen["policy"]).read_bytes())
+        console.print(f"chosen: update {chosen['iteration']} (lowest validation waiting, seeds "
+                      f"{list(args.validation_seeds)})")
+    console.print(f"policy: {final} (use it as policy:PATH in tsc bench)")
     return 0
 
 
-def cmd_ensemble(args: argparse.Namespace) -> int:
-    from tsc_algos.maddpg.policy import export_ensemble, load_policy
+def pipeline_config_from_args(args: argparse.Namespace):
+    """The :class:`~tsc_algos.pipeline.PipelineConfig` ``tsc pipeline``'s options describe
+    (stage 2's from :class:`~tsc_algos.maddpg.trainer.OfflineConfig`'s options)."""
+    from tsc_algos.maddpg.trainer import OfflineConfig
+    from tsc_algos.pipeline import PipelineConfig
 
-    path = export_ensemble(args.members, args.out)
-    plan = load_policy(path).base_plan
-    cycle = f"on a {plan.shared_cycle_s:g}-s shared cycle" if plan.shared_cycle_s else \
-        "on the median member's plan"
-    console.print(f"ensemble of {len(args.members)} policies {cycle}: {path} (use it as "
-                  "policy:PATH in tsc bench)")
-    return 0
+    return config_from_args(PipelineConfig, args, offline=config_from_args(OfflineConfig, args))
 
 
 def cmd_pipeline(args: argparse.Namespace) -> int:
-    from tsc_algos.pipeline import PipelineConfig, run_pipeline
+    from tsc_algos.pipeline import run_pipeline
 
-    run_pipeline(args.scenario, args.out, config_from_args(PipelineConfig, args),
+    run_pipeline(args.scenario, args.out, pipeline_config_from_args(args),
                  workers=args.workers, progress=lambda msg: console.print(msg))
     Console().print((Path(args.out) / "report.md").read_text())
     return 0
@@ -276,17 +288,44 @@ ALGORITHM_COMMANDS = ("nes", "search", "train-offline", "pipeline")
 """Commands whose options are generated from config dataclasses (modules that import torch)."""
 
 
+class _Parser(argparse.ArgumentParser):
+    """Every option's help says its default (an option whose default is ``None`` or a flag's
+    ``False`` has none to say); the subcommands' parsers are of this class too."""
+
+    def add_argument(self, *args, **kwargs):
+        default = kwargs.get("default")
+        helptext = kwargs.get("help")
+        if (args and str(args[0]).startswith("-") and not kwargs.get("required")
+                and default not in (None, False, argparse.SUPPRESS)
+                and "%(default)" not in (helptext or "") and helptext is not argparse.SUPPRESS):
+            kwargs["help"] = (helptext + " " if helptext else "") + "(default: %(default)s)"
+        return super().add_argument(*args, **kwargs)
+
+
+def _add_preset_option(parser: argparse.ArgumentParser, presets: Mapping, preset: str,
+                       default_help: str, paper_help: str) -> None:
+    """``--preset NAME`` (``preset``, read before the parser is built, gives the other options'
+    defaults); an unknown name is refused here, before anything runs."""
+    if preset not in presets:
+        raise SystemExit(f"tsc {parser.prog.split()[-1]}: error: --preset {preset!r}; valid: "
+                         f"{sorted(presets)}")
+    parser.add_argument("--preset", choices=sorted(presets), default=preset,
+                        help=f"named settings, every option below defaults to the preset's: "
+                             f"'default' ({default_help}) or 'paper' ({paper_help}) "
+                             "(default: %(default)s)")
+
+
 def build_parser(commands: Collection[str] | None = None,
-                 pipeline_preset: str = "default") -> argparse.ArgumentParser:
+                 preset: str = "default") -> argparse.ArgumentParser:
     """The ``tsc`` parser. The options of the algorithm commands are generated from their config
     dataclasses (:mod:`tsc_algos.config_cli`: each default written once, in the dataclass), so
     building them imports torch: they are added for ``commands`` only (default: all), and
     :func:`main` asks for the command it runs, so that ``tsc scenarios`` never imports torch.
-    ``pipeline_preset``: the preset whose values are ``tsc pipeline``'s defaults (``--preset``;
-    :func:`main` reads it first, so ``--help`` shows that preset's values and every option
-    given beside it overrides it)."""
+    ``preset``: the preset whose values are ``tsc pipeline``'s and ``tsc train-offline``'s
+    defaults (``--preset``; :func:`parse_args` reads it first, so ``--help`` shows that
+    preset's values and every option given beside it overrides it)."""
     options = set(ALGORITHM_COMMANDS if commands is None else commands)
-    parser = argparse.ArgumentParser(prog="tsc", description="Traffic-signal control over SUMO.")
+    parser = _Parser(prog="tsc", description="Traffic-signal control over SUMO.")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("scenarios", help="list the scenarios and their PettingZoo ids")
@@ -297,7 +336,9 @@ def build_parser(commands: Collection[str] | None = None,
     p.add_argument("--scenario", default="arterial5")
     p.add_argument("--plan", default="current",
                    help="'current', a plan JSON file or a time-of-day schedule JSON file")
-    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    p.add_argument("--seeds", type=int, nargs="+", default=list(HELDOUT_SEEDS),
+                   help="SUMO seeds (default: the held-out seeds %(default)s, those the docs "
+                        "report on)")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.set_defaults(func=cmd_evaluate)
@@ -327,55 +368,67 @@ def build_parser(commands: Collection[str] | None = None,
                    help="names (tsc scenarios) or .sumocfg paths")
     p.add_argument("--controllers", nargs="+", default=["current", "webster", "max-pressure",
                                                         "actuated", "random"],
-                   help="current, webster, max-pressure, actuated, random, plan:PATH, "
-                        "policy:PATH, policy-nofallback:PATH, "
-                        "module:callable (callable(env) -> policy)")
-    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+                   help="current, webster[:greenwave], max-pressure, delay-based, actuated, "
+                        "sotl[:THETA[,GAIN]], bounded-pressure[:plan=PATH,delta=S,scale=V,"
+                        "cycle=C], random, plan:PATH, policy:PATH, policy-nofallback:PATH, "
+                        "module:callable (callable(env) -> policy), or a name of the "
+                        "tsc.controllers entry points")
+    p.add_argument("--seeds", type=int, nargs="+", default=list(HELDOUT_SEEDS),
+                   help="SUMO seeds (default: the held-out seeds %(default)s, those the docs "
+                        "report on)")
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--faults", nargs="+", default=None, metavar="SPEC",
                    help="camera outages in every env episode, one row set per spec: "
                         "outage:RATE[:len=L|:fixed=L], schedule:AGENT@FROM-TO[,...], joined by "
                         "'+'; 'none' for a set without faults (see tsc_env.faults)")
     p.add_argument("--fault-fill", choices=["zeros", "last"], default="zeros",
-                   help="what a missing observation holds (default zeros)")
+                   help="what a missing observation holds")
     p.add_argument("--out", default="runs/bench")
     p.set_defaults(func=cmd_bench)
 
-    p = sub.add_parser("train-offline", help="offline MADDPG from a dataset (no simulator)")
+    p = sub.add_parser("train-offline", help="offline MADDPG from a dataset (no simulator; "
+                                             "--preset default or paper)",
+                       usage="tsc train-offline --dataset DIR --base-plan PLAN [--preset NAME] "
+                             "[options]")
     if "train-offline" in options:
-        from tsc_algos.maddpg.trainer import OfflineConfig
+        from tsc_algos.maddpg.trainer import OFFLINE_PRESETS, OfflineConfig
 
         p.add_argument("--dataset", required=True)
         p.add_argument("--base-plan", required=True,
                        help="plan JSON the actions are bounded around")
-        add_config_options(p, OfflineConfig, names={"delta_s": "--delta"})
+        _add_preset_option(p, OFFLINE_PRESETS, preset, "the shipped recipe, as tsc pipeline's "
+                           "stage 2", "the paper's MADDPG")
+        add_config_options(p, OfflineConfig, defaults=OFFLINE_PRESETS[preset])
         p.add_argument("--evaluate", action="store_true",
-                       help="evaluate checkpoints in the simulator (separate processes): "
-                            "waiting, delay and travel time per checkpoint in curve.json")
+                       help="evaluate each checkpoint on the validation seeds (SUMO in "
+                            "separate processes) and copy the lowest-waiting one to "
+                            "OUT/chosen.pt; waiting, delay and travel time per checkpoint in "
+                            "curve.json")
+        p.add_argument("--scenario", default="arterial5",
+                       help="scenario the checkpoints are evaluated on (default: %(default)s)")
+        p.add_argument("--validation-seeds", type=int, nargs="+",
+                       default=list(VALIDATION_SEEDS),
+                       help="SUMO seeds of the checkpoints' evaluation, never the held-out ones "
+                            "(default: %(default)s)")
+        p.add_argument("--torch-threads", type=int, default=1,
+                       help="torch intra-op threads (default: %(default)s; 1 beside SUMO "
+                            "workers)")
         p.add_argument("--workers", type=int, default=None)
         p.add_argument("--out", default="runs/marl")
     p.set_defaults(func=cmd_train_offline)
 
-    p = sub.add_parser("ensemble", help="one controller from several trained policies: the "
-                                        "mean of their greens (docs/offline.md, Deployment)")
-    p.add_argument("members", nargs="+", help="exported policy files (policy.pt)")
-    p.add_argument("--out", required=True, help="the ensemble's policy file")
-    p.set_defaults(func=cmd_ensemble)
-
     p = sub.add_parser("pipeline", help="plan search -> dataset -> offline MADDPG -> "
                                         "evaluation report (--preset default or paper)")
     if "pipeline" in options:
+        from tsc_algos.maddpg.trainer import OfflineConfig
         from tsc_algos.pipeline import PRESETS, PipelineConfig
 
         p.add_argument("--scenario", default="arterial5")
-        p.add_argument("--preset", choices=sorted(PRESETS), default=pipeline_preset,
-                       help="named settings, every option below defaults to the preset's: "
-                            "'default' (CMA-ES with offsets, then the shipped offline recipe) "
-                            "or 'paper' (the paper's NES, then its MADDPG)")
-        if pipeline_preset not in PRESETS:
-            raise SystemExit(f"tsc pipeline: error: --preset {pipeline_preset!r}; valid: "
-                             f"{sorted(PRESETS)}")
-        add_config_options(p, PipelineConfig, defaults=PRESETS[pipeline_preset])
+        _add_preset_option(p, PRESETS, preset, "CMA-ES with offsets, then the shipped offline "
+                           "recipe", "the paper's NES, then its MADDPG")
+        add_config_options(p, PipelineConfig, defaults=PRESETS[preset], exclude=("offline",))
+        add_config_options(p.add_argument_group("stage 2 (tsc train-offline's options)"),
+                           OfflineConfig, defaults=PRESETS[preset].offline, exclude=("seed",))
         p.add_argument("--workers", type=int, default=None)
         p.add_argument("--out", default="runs/pipeline")
     p.set_defaults(func=cmd_pipeline)
@@ -415,14 +468,19 @@ def build_parser(commands: Collection[str] | None = None,
                        "CMA-ES; resumes from --out)")
     _add_search_parser(sub, "search", options, "cmaes", "runs/search",
                        "optimize the fixed-time plan with the best search measured (CMA-ES, "
-                       "docs/nes.md; the options of tsc nes; resumes from --out)")
+                       "docs/nes.md; resumes from --out)", exclude=NES_ONLY)
     return parser
 
 
+NES_ONLY = ("method", "pairs", "lr", "sampler", "other_scale")
+""":class:`NESConfig` fields CMA-ES does not read: ``tsc search`` (CMA-ES only) has no option
+for them."""
+
+
 def _add_search_parser(sub, name: str, options: Collection[str], method: str, out: str,
-                       help_text: str) -> None:
-    """``tsc nes`` (the paper's NES by default) and ``tsc search`` (CMA-ES by default): one
-    command, :class:`NESConfig`'s options, another default ``--method``."""
+                       help_text: str, exclude: Sequence[str] = ()) -> None:
+    """``tsc nes`` (the paper's NES by default, ``--method cmaes``: CMA-ES) and ``tsc search``
+    (CMA-ES): :class:`NESConfig`'s options, less ``exclude``, and a default method."""
     p = sub.add_parser(name, help=help_text)
     if name in options:
         from tsc_algos.nes.trainer import NESConfig
@@ -432,7 +490,7 @@ def _add_search_parser(sub, name: str, options: Collection[str], method: str, ou
                        help="starting plan: 'current', a plan JSON file, webster or "
                             "webster:greenwave (Webster's plan from a calibration run of the "
                             "current one)")
-        add_config_options(p, NESConfig)
+        add_config_options(p, NESConfig, exclude=exclude)
         p.add_argument("--evaluator", choices=["process", "sequential", "ray"],
                        default="process")
         p.add_argument("--workers", type=int, default=None)
@@ -446,15 +504,15 @@ def _add_search_parser(sub, name: str, options: Collection[str], method: str, ou
 
 
 def parse_args(argv: Sequence[str]) -> argparse.Namespace:
-    """``argv`` parsed by the parser of its command only; for ``tsc pipeline`` the options'
-    defaults are those of its ``--preset`` (read first)."""
+    """``argv`` parsed by the parser of its command only; for ``tsc pipeline`` and ``tsc
+    train-offline`` the options' defaults are those of its ``--preset`` (read first)."""
     argv = list(argv)
     preset = "default"
-    if argv[:1] == ["pipeline"]:
+    if argv[:1] in (["pipeline"], ["train-offline"]):
         pre = argparse.ArgumentParser(add_help=False)
         pre.add_argument("--preset", default="default")
         preset = pre.parse_known_args(argv[1:])[0].preset
-    return build_parser(argv[:1], pipeline_preset=preset).parse_args(argv)
+    return build_parser(argv[:1], preset=preset).parse_args(argv)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

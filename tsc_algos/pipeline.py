@@ -16,9 +16,7 @@
    it beats the plan there: otherwise the pipeline ships the plan and says so
    (``shipped.json``). The held-out seeds only ever see controllers chosen without them.
    ``marl/mean_plan.json`` is the fixed-time plan the chosen controller amounts to (its mean
-   greens over the training data's states, :func:`tsc_algos.maddpg.mean_plan`). With
-   ``--members K`` (default 1) K runs are trained (``marl/member{k}``) and each checkpoint is
-   their ensemble (``marl/ensemble{K}/``);
+   greens over the training data's states, :func:`tsc_algos.maddpg.mean_plan`);
 3. ``bench/``: the current plan, the stage-1 plan, the chosen controller, its mean plan and the
    baselines on the held-out seeds;
 4. ``report.md``: the preset and every setting that differs from it, the table with the
@@ -42,22 +40,19 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from tsc_algos.data import OfflineDataset, explore
-from tsc_algos.maddpg.policy import export_ensemble, load_policy, mean_plan
+from tsc_algos.maddpg.policy import load_policy, mean_plan
 from tsc_algos.maddpg.trainer import (
-    CRITIC_ACTIONS,
     CURVE_METRICS,
-    DISCOUNTS,
-    PROJECTIONS,
+    OFFLINE_PRESETS,
     OfflineConfig,
     OfflineTrainer,
-    is_count,
     process_evaluator,
 )
 from tsc_algos.nes.run import run_nes
 from tsc_algos.nes.trainer import FITNESS_METRICS, METHODS, NESConfig
 from tsc_env.bench import run_bench
 from tsc_env.plan import SignalPlan
-from tsc_env.scenarios import get_scenario
+from tsc_env.scenarios import Scenario, get_scenario
 from tsc_env.seeds import HELDOUT_SEEDS, VALIDATION_SEEDS
 from tsc_env.util import atomic_write_bytes, atomic_write_text
 from tsc_env.versions import run_environment
@@ -66,12 +61,12 @@ from tsc_env.versions import run_environment
 @dataclass
 class PipelineConfig:
     """Settings of the two stages; the defaults are ``tsc pipeline``'s, the ``default`` preset
-    (its options are generated from these fields, each docstring the option's help;
-    :mod:`tsc_algos.config_cli`; :data:`PRESETS` has the others).
+    (its options are generated from these fields and :class:`OfflineConfig`'s, each docstring
+    the option's help; :mod:`tsc_algos.config_cli`; :data:`PRESETS` has the others).
 
-    Every other NES and offline setting is :class:`NESConfig`'s and :class:`OfflineConfig`'s
-    default. Where the pipeline's default differs from the stage's own (``iterations``,
-    ``components``), the field says so; the others are read from the stage's config.
+    Stage 2's settings are ``offline``, an :class:`OfflineConfig` (its defaults: the shipped
+    recipe, the same as ``tsc train-offline``'s); every other NES setting is
+    :class:`NESConfig`'s default.
     """
 
     method: str = field(default="cmaes", metadata={"choices": METHODS})
@@ -81,111 +76,53 @@ class PipelineConfig:
     """stage 1 searches one offset per intersection after the first too (method cmaes only;
     --no-offsets keeps the current plan's)"""
     fitness: str = field(default=NESConfig.fitness, metadata={"choices": FITNESS_METRICS})
-    """metric stage 1 minimizes (tsc nes --fitness; RESCO maps such as cologne8: delay_s)"""
+    """metric stage 1 minimizes and stage 2's checkpoint is chosen on (RESCO maps such as
+    cologne8: delay_s)"""
     budget: int = NESConfig.budget
     """simulator queries of stage 1's search"""
-    iterations: int = 5000
-    """offline gradient steps (stage 2; tsc train-offline's default is 5000 too). With TD3's
-    smoothing and delay the validation seeds are lowest at 5000 updates (docs/offline.md,
-    "TD3's target smoothing and delayed actor updates"); the checkpoint shipped is chosen on
-    them"""
-    eval_every: int = OfflineConfig.eval_every
-    """offline gradient steps between evaluated checkpoints"""
-    components: tuple[str, ...] = ("bounded", "ba", "src")
-    """offline components (bounded,ba,src,tv); the default is the ablation's best on arterial5,
-    docs/offline.md (tsc train-offline's default is all four)"""
-    mean_deviation_weight: float = OfflineConfig.mean_deviation_weight
-    """weight of loss_mean_deviation (0: the paper's loss; docs/offline.md)"""
-    delta_s: float = 20.0
-    """bounded action's delta, seconds (tsc train-offline's default is 5; 20 s is the lowest
-    validation waiting measured around arterial5's CMA-ES plan with offsets, 15 s around its
-    NES plan; docs/offline.md, "The pipeline's stage 2")"""
-    bounded_projection: str = field(default="exact",
-                                    metadata={"choices": PROJECTIONS})
-    """bounded actor's form (tsc train-offline's default is 'centered'; docs/offline.md)"""
-    critic_action: str = field(default="deviation",
-                               metadata={"choices": CRITIC_ACTIONS})
-    """units the critics see the greens in (tsc train-offline's default is 'max_green')"""
-    critic_ensemble: int = 2
-    """critics per agent, their minimum in targets and actor (tsc train-offline's default is 1;
-    2 is the best measured on arterial5's validation seeds, docs/offline.md)"""
-    target_noise_s: float = 3.0
-    """stage 2's target policy smoothing, std (s) per green (TD3's; 0: off, tsc
-    train-offline's default; 3 s, 0.2 delta as TD3's 0.2, is the best measured on arterial5's
-    validation seeds, docs/offline.md, "TD3's target smoothing and delayed actor updates")"""
-    policy_delay: int = 2
-    """critic updates per actor (and target) update in stage 2 (TD3's delay; tsc
-    train-offline's default is 1)"""
-    torch_threads: int = 2
-    """torch intra-op threads of stage 2's training (nothing else runs then; tsc
-    train-offline's default is 1, for runs side by side; 2 is 1.8x faster on 2 cores,
-    docs/benchmarks.md)"""
     explore_episodes: int = 100
-    """episodes of the NES plan with per-cycle zero-sum noise added to the offline data (stage
-    1b; simulator runs on top of budget; 0: the NES queries only)"""
+    """episodes of the stage-1 plan with per-cycle zero-sum noise added to the offline data
+    (simulator runs on top of budget; 0: stage 1's queries only)"""
     explore_noise_s: float = 8.0
-    """standard deviation of the exploration noise per green and cycle, seconds (8 s: wide
-    enough for the plan steps the offline stage takes at delta 10 s, docs/offline.md)"""
+    """standard deviation of the exploration noise per green and cycle, seconds"""
     explore_shift_s: float = 8.0
     """standard deviation of a zero-sum shift per green drawn once per exploration episode
-    (each episode its own plan around the NES plan), seconds; 0: none. With it the offline
-    stage takes delta 15 s stably (docs/offline.md, "Exploration with a plan shift")"""
+    (each episode its own plan around the stage-1 plan), seconds; 0: none"""
     explore_cycle_shift_s: float = 10.0
     """standard deviation of a change of the shared cycle drawn once per exploration episode
-    (each episode on its own cycle), seconds; 0: every episode on the NES plan's cycle. The data
-    cycle_step_s learns from (docs/offline.md, "Moving the shared cycle")"""
-    cycle_step_s: float = 8.0
-    """bound (s) of stage 2's learned change of the shared cycle, one for all intersections
-    (0: the NES plan's cycle; tsc train-offline's default is 0; 8 s with discount 'time' is the
-    best measured on the validation seeds, docs/offline.md, "Counting a cycle for its
-    seconds")"""
-    lr_plan_step: float = 0.003
-    """Adam learning rate of the cycle step's parameter, tanh units (tsc train-offline's
-    default is 0.001; 0.003 was the better of the two on the validation seeds)"""
-    discount: str = field(default="time", metadata={"choices": DISCOUNTS})
-    """stage 2's discount: 'time' (each cycle for its seconds, the best measured with the cycle
-    step; docs/offline.md "Counting a cycle for its seconds") or 'cycle' (the paper's, one gamma
-    per cycle; tsc train-offline's default)"""
-    gamma: float = 0.8
-    """stage 2's discount factor per base-plan cycle (tsc train-offline's default is 0.9;
-    0.8 learns the controller in fewer updates on arterial5's validation seeds, docs/offline.md,
-    "A shorter horizon and longer training")"""
-    members: int = 1
-    """offline controllers trained on the same data (training seeds seed + 1000 k, k <
-    members); above 1 the shipped controller is their ensemble (each agent runs the mean of
-    their greens, tsc ensemble), each checkpoint the ensemble of the members' same checkpoints,
-    chosen on the validation seeds (docs/offline.md, "Ensembles of training seeds"). Stage 2
-    then takes members times as long"""
+    (each episode on its own cycle), seconds; 0: every episode on the stage-1 plan's cycle (the
+    data the cycle step learns from; 0 on plans whose cycles differ)"""
+    torch_threads: int = 2
+    """torch intra-op threads of stage 2's training (nothing else runs then; tsc
+    train-offline's default is 1, for runs side by side with SUMO workers)"""
     seed: int = NESConfig.seed
     """seed of both stages"""
     eval_seeds: tuple[int, ...] = HELDOUT_SEEDS
-    """held-out SUMO seeds: NES's final evaluation and the report's"""
+    """held-out SUMO seeds: stage 1's final evaluation and the report's"""
     validation_seeds: tuple[int, ...] = VALIDATION_SEEDS
-    """SUMO seeds the offline checkpoints are evaluated on; the best (lowest mean of the
-    fitness metric, waiting time for 'objective') is shipped and reported. Must not overlap
-    eval_seeds: a choice made on the report's seeds would bias it"""
+    """SUMO seeds the offline checkpoints and the stage-1 plan are evaluated on; the best
+    checkpoint (lowest mean of the fitness metric, waiting time for 'objective') is shipped if
+    it beats the plan there. Must not overlap eval_seeds"""
     baselines: tuple[str, ...] = ("webster", "max-pressure", "actuated")
-    """controllers of the report besides the current plan, the NES plan and the offline
+    """controllers of the report besides the current plan, the stage-1 plan and the offline
     controller (comma-separated; tsc bench's names)"""
+    offline: OfflineConfig = field(default_factory=OfflineConfig)
+    """stage 2's settings (its options are tsc train-offline's; its seed is this seed)"""
 
     def __post_init__(self) -> None:
-        self.components = tuple(self.components)
         self.eval_seeds = tuple(self.eval_seeds)
         self.validation_seeds = tuple(self.validation_seeds)
         self.baselines = tuple(self.baselines)
-        for name in ("explore_noise_s", "explore_shift_s", "explore_cycle_shift_s",
-                     "cycle_step_s", "lr_plan_step"):  # refused now, not after NES
-            v = getattr(self, name)
+        if not isinstance(self.offline, OfflineConfig):
+            raise ValueError(f"offline={self.offline!r}; expected an OfflineConfig")
+        for name in ("explore_noise_s", "explore_shift_s", "explore_cycle_shift_s"):
+            v = getattr(self, name)  # refused now, not after stage 1
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise ValueError(f"{name}={v!r}; expected a finite number >= 0 (seconds, or the "
-                                 "learning rate; 0: none)")
-        if not is_count(self.members, 1):
-            raise ValueError(f"members={self.members!r}; expected an integer >= 1 (offline "
-                             "controllers trained; above 1 their ensemble is shipped)")
-        self.members = int(self.members)
+                raise ValueError(f"{name}={v!r}; expected a finite number >= 0 (seconds; 0: "
+                                 "none)")
         if int(self.explore_episodes) != self.explore_episodes or self.explore_episodes < 0:
             raise ValueError(f"explore_episodes={self.explore_episodes!r}; expected an integer "
-                             ">= 0 (0: the NES queries only)")
+                             ">= 0 (0: stage 1's queries only)")
         if not self.validation_seeds:
             raise ValueError("validation_seeds is empty: the checkpoints need seeds to be "
                              "chosen on")
@@ -194,54 +131,57 @@ class PipelineConfig:
             raise ValueError(f"validation_seeds {list(self.validation_seeds)} share {shared} "
                              f"with eval_seeds {list(self.eval_seeds)}: the checkpoint would be "
                              "chosen on the seeds it is reported on")
-        self.offline_config()  # stage 2's settings refused now (OfflineConfig's checks)
 
-    def offline_config(self, scenario: str = OfflineConfig.scenario) -> OfflineConfig:
-        """Stage 2's :class:`OfflineConfig`: the pipeline's settings, the rest its defaults."""
-        return OfflineConfig(components=tuple(self.components), iterations=self.iterations,
-                             eval_every=self.eval_every, seed=self.seed,
-                             eval_seeds=self.validation_seeds, scenario=str(scenario),
-                             mean_deviation_weight=self.mean_deviation_weight,
-                             delta_s=self.delta_s, bounded_projection=self.bounded_projection,
-                             critic_action=self.critic_action,
-                             critic_ensemble=self.critic_ensemble,
-                             cycle_step_s=self.cycle_step_s, lr_plan_step=self.lr_plan_step,
-                             discount=self.discount, gamma=self.gamma,
-                             target_noise_s=self.target_noise_s,
-                             policy_delay=self.policy_delay,
-                             torch_threads=self.torch_threads)
+    def offline_config(self) -> OfflineConfig:
+        """Stage 2's :class:`OfflineConfig`: ``offline`` with the pipeline's seed."""
+        return dataclasses.replace(self.offline, seed=self.seed)
 
+    def flat(self) -> dict:
+        """Every setting by name, stage 2's included (``offline``'s fields, less its seed)."""
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+               if f.name != "offline"}
+        out |= {f.name: getattr(self.offline, f.name) for f in dataclasses.fields(OfflineConfig)
+                if f.name != "seed"}
+        return out
 
-def _paper_preset() -> PipelineConfig:
-    """The paper's method as published: its NES on one shared cycle (no offsets), then offline
-    MADDPG with its four components and settings (:class:`OfflineConfig`'s defaults, those of
-    ``tsc train-offline``) from the NES queries alone."""
-    paper = OfflineConfig()
-    stage2 = ("components", "iterations", "delta_s", "bounded_projection", "critic_action",
-              "critic_ensemble", "target_noise_s", "policy_delay", "cycle_step_s",
-              "lr_plan_step", "discount", "gamma", "mean_deviation_weight")
-    return PipelineConfig(method="nes", offsets=False, explore_episodes=0,
-                          **{name: getattr(paper, name) for name in stage2})
+    def replace(self, **settings) -> PipelineConfig:
+        """A copy with ``settings`` replaced: :class:`PipelineConfig` fields or stage 2's
+        (:class:`OfflineConfig` fields, e.g. ``delta_s``)."""
+        own = {f.name for f in dataclasses.fields(self)}
+        stage2 = {f.name for f in dataclasses.fields(OfflineConfig)} - {"seed"}
+        bad = sorted(set(settings) - own - stage2)
+        if bad:
+            raise ValueError(f"unknown pipeline settings {bad}; valid: {sorted(own | stage2)}")
+        top = {k: v for k, v in settings.items() if k in own}
+        offline = dataclasses.replace(top.pop("offline", self.offline),
+                                      **{k: v for k, v in settings.items() if k not in own})
+        return dataclasses.replace(self, offline=offline, **top)
 
-
-PRESETS: dict[str, PipelineConfig] = {"default": PipelineConfig(), "paper": _paper_preset()}
+PRESETS: dict[str, PipelineConfig] = {
+    "default": PipelineConfig(),
+    "paper": PipelineConfig(method="nes", offsets=False, explore_episodes=0,
+                            offline=OFFLINE_PRESETS["paper"]),
+}
 """The pipeline's named settings (``tsc pipeline --preset NAME``): ``default`` (the shipped
-recipe, ``PipelineConfig()``) and ``paper`` (the paper's method, :func:`_paper_preset`)."""
+recipe, ``PipelineConfig()``) and ``paper`` (the paper's method: its NES on one shared cycle,
+then offline MADDPG with ``OFFLINE_PRESETS["paper"]`` from the NES queries alone)."""
 
 
 def preset_config(name: str, **settings) -> PipelineConfig:
-    """The preset ``name`` with ``settings`` (:class:`PipelineConfig` fields) replaced."""
+    """The preset ``name`` with ``settings`` replaced (:meth:`PipelineConfig.replace`)."""
     if name not in PRESETS:
         raise ValueError(f"preset={name!r}; valid: {sorted(PRESETS)}")
-    return dataclasses.replace(PRESETS[name], **settings)
+    return PRESETS[name].replace(**settings)
 
 
 def describe_preset(cfg: PipelineConfig) -> tuple[str, dict]:
-    """The preset ``cfg`` is closest to (fewest differing fields; ``default`` on a tie) and the
-    fields where it differs, ``{field: value}``: what the report names the settings by."""
+    """The preset ``cfg`` is closest to (fewest differing settings; ``default`` on a tie) and
+    the settings where it differs, ``{name: value}``: what the report names the settings by."""
+    mine = cfg.flat()
+
     def diff(preset: PipelineConfig) -> dict:
-        return {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cfg)
-                if getattr(cfg, f.name) != getattr(preset, f.name)}
+        theirs = preset.flat()
+        return {k: v for k, v in mine.items() if v != theirs[k]}
     name = min(PRESETS, key=lambda n: (len(diff(PRESETS[n])), n != "default"))
     return name, diff(PRESETS[name])
 
@@ -276,8 +216,8 @@ def stage1_name(cfg: PipelineConfig | NESConfig) -> str:
     return "CMA-ES with offsets" if cfg.offsets else "CMA-ES"
 
 
-def validate_plan(scenario: str, plan_path: str | Path, seeds: tuple[int, ...], out: Path,
-                  workers: int = 2) -> dict[str, float]:
+def validate_plan(scenario: str | Scenario, plan_path: str | Path, seeds: tuple[int, ...],
+                  out: Path, workers: int = 2) -> dict[str, float]:
     """The plan's mean of each curve metric on ``seeds`` (worker processes), kept in ``out``
     (a JSON file; reused when it holds the same plan and seeds)."""
     text = Path(plan_path).read_text()
@@ -292,17 +232,17 @@ def validate_plan(scenario: str, plan_path: str | Path, seeds: tuple[int, ...], 
     return metrics
 
 
-def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | None = None, *,
-                 workers: int | None = None, progress: Callable[[str], None] | None = None,
-                 **settings) -> dict:
-    """Run (or resume) the pipeline into ``out_dir``; ``settings`` are :class:`PipelineConfig`
-    fields that override ``config`` (default: ``PipelineConfig()``, the ``default`` preset)."""
-    cfg = dataclasses.replace(config or PipelineConfig(), **settings)
-    budget, iterations, baselines = cfg.budget, cfg.iterations, cfg.baselines
-    components, seed, eval_seeds = cfg.components, cfg.seed, cfg.eval_seeds
+def run_pipeline(scenario: str | Scenario, out_dir: str | Path,
+                 config: PipelineConfig | None = None, *, workers: int | None = None,
+                 progress: Callable[[str], None] | None = None, **settings) -> dict:
+    """Run (or resume) the pipeline into ``out_dir``; ``settings`` override ``config``
+    (default: ``PipelineConfig()``, the ``default`` preset): :class:`PipelineConfig` fields
+    or stage 2's :class:`OfflineConfig` fields (:meth:`PipelineConfig.replace`)."""
+    cfg = (config or PipelineConfig()).replace(**settings)
+    budget, baselines, seed, eval_seeds = cfg.budget, cfg.baselines, cfg.seed, cfg.eval_seeds
     say = progress or (lambda msg: None)
     out = Path(out_dir)
-    sc = get_scenario(scenario)
+    sc = get_scenario(scenario)  # resolved once, passed down
     preset, changes = describe_preset(cfg)
     say(f"preset {preset}" + (f" with {_settings(changes)}" if changes else ""))
     search = stage1_name(cfg)
@@ -316,12 +256,16 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
                                               f"{eta(r['queries'])}"))
     plan_path = out / "nes" / "plan.json"
     nes_plan = SignalPlan.load(plan_path)
-    if nes_plan.shared_cycle_s is None and (cfg.explore_cycle_shift_s or cfg.cycle_step_s):
+    offline_cfg, note = cfg.offline_config().for_plan(nes_plan)
+    if nes_plan.shared_cycle_s is None and cfg.explore_cycle_shift_s:
         # a map whose intersections run their own cycles (stage 1's own-cycle search) has no
         # shared cycle to move: its exploration and controller keep each one's cycle
-        say(f"  the stage-1 plan runs its own cycle per intersection ({nes_plan.cycles_s}): "
-            "no shared-cycle shift in exploration or step in stage 2")
-        cfg = dataclasses.replace(cfg, explore_cycle_shift_s=0.0, cycle_step_s=0.0)
+        note = (f"the stage-1 plan runs its own cycle per intersection ({nes_plan.cycles_s}): "
+                "no shared-cycle shift in exploration or step in stage 2")
+        cfg = dataclasses.replace(cfg, explore_cycle_shift_s=0.0)
+    if note:
+        say(f"  {note}")
+        cfg = dataclasses.replace(cfg, offline=offline_cfg)
     data_dir = out / "nes" / "dataset"
     if cfg.explore_episodes:
         say(f"stage 1b: {cfg.explore_episodes} exploration episodes around the stage-1 plan "
@@ -334,32 +278,29 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
         OfflineDataset.merge(data_dir, [OfflineDataset.open(out / "nes" / "dataset"), extra])
         say(f"  {cfg.explore_episodes} episodes in {_minutes(time.monotonic() - t0)}")
 
-    say(f"stage 2: offline MADDPG ({','.join(components) or 'plain'}), {iterations} updates "
-        f"x {cfg.members} member(s), checkpoints every {cfg.eval_every} on the validation "
-        f"seeds {list(cfg.validation_seeds)}")
-    offline_cfg = cfg.offline_config(scenario)
-    evaluate = process_evaluator(str(scenario), workers or 2)
-    train_eta = _Eta(iterations * cfg.members)
+    iterations, components = offline_cfg.iterations, offline_cfg.components
+    say(f"stage 2: offline MADDPG ({','.join(components) or 'plain'}), {iterations} updates, "
+        f"checkpoints every {offline_cfg.eval_every} on the validation seeds "
+        f"{list(cfg.validation_seeds)}")
+    evaluate = process_evaluator(sc, workers or 2)
+    train_eta = _Eta(iterations)
 
     def on_update(done: int) -> None:
         if done % max(iterations // 10, 1) == 0:
-            say(f"  update {done}/{iterations * cfg.members}, {train_eta(done)}")
+            say(f"  update {done}/{iterations}, {train_eta(done)}")
 
-    if cfg.members == 1:
-        trainer = OfflineTrainer(data_dir, nes_plan, offline_cfg, out / "marl",
-                                 evaluate_fn=evaluate)
-        train_eta(trainer.state.iteration)
-        curve = trainer.train(progress=lambda it, logs: on_update(it))
-    else:
-        curve = _train_ensemble(data_dir, nes_plan, offline_cfg, cfg.members, out / "marl",
-                                evaluate, say, on_update)
+    trainer = OfflineTrainer(data_dir, nes_plan, offline_cfg, out / "marl",
+                             evaluate_fn=evaluate, validation_seeds=cfg.validation_seeds,
+                             torch_threads=cfg.torch_threads)
+    train_eta(trainer.state.iteration)
+    curve = trainer.train(progress=lambda it, logs: on_update(it))
     chosen = choose_checkpoint(curve, cfg.fitness)
     policy_path = out / "marl" / "chosen.pt"
     atomic_write_bytes(policy_path, Path(chosen["policy"]).read_bytes())
     metric = _choice_metric(cfg.fitness)
     say(f"chosen checkpoint: update {chosen['iteration']} ({metric} "
         f"{chosen[metric]:.2f} on the validation seeds {list(cfg.validation_seeds)})")
-    plan_val = validate_plan(str(scenario), plan_path, cfg.validation_seeds,
+    plan_val = validate_plan(sc, plan_path, cfg.validation_seeds,
                              out / "marl" / "plan_validation.json", workers or 2)
     ships_policy = chosen[metric] < plan_val[metric]
     shipped = {"controller": f"policy:{policy_path}" if ships_policy else f"plan:{plan_path}",
@@ -385,23 +326,21 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
              controllers[2]: "offline MADDPG",
              controllers[3]: "offline MADDPG's mean plan (fixed time)"}
     names[shipped["controller"]] += " **(shipped)**"
+    o = offline_cfg
     lines = [f"# Pipeline report: {sc.name}", "",
              f"Preset: **{preset}**" + (f", with {_settings(changes)}" if changes else "")
              + ".", "",
              f"Stage 1: {search}, {nes['queries']} queries (budget {budget}, fitness "
              f"{cfg.fitness}, seed {seed}). Stage 2: offline MADDPG, components "
-             f"{list(components)}, delta {cfg.delta_s:g} s ({cfg.bounded_projection} projection, "
-             f"critic on {cfg.critic_action}, {cfg.critic_ensemble} critic(s) per agent"
-             + (f", shared-cycle step up to {cfg.cycle_step_s:g} s" if cfg.cycle_step_s else "")
-             + (f", TD3's target smoothing {cfg.target_noise_s:g} s" if cfg.target_noise_s
+             f"{list(components)}, delta {o.delta_s:g} s ({o.bounded_projection} projection, "
+             f"critic on {o.critic_action}, {o.critic_ensemble} critic(s) per agent"
+             + (f", shared-cycle step up to {o.cycle_step_s:g} s" if o.cycle_step_s else "")
+             + (f", TD3's target smoothing {o.target_noise_s:g} s" if o.target_noise_s
                 else "")
-             + (f", an actor update every {cfg.policy_delay} updates" if cfg.policy_delay > 1
+             + (f", an actor update every {o.policy_delay} updates" if o.policy_delay > 1
                 else "")
-             + f", {cfg.discount} discount, gamma {cfg.gamma:g}), "
+             + f", {o.discount} discount, gamma {o.gamma:g}), "
              f"{iterations} updates"
-             + (f", the ensemble of {cfg.members} members (training seeds "
-                f"{[member_seed(seed, k) for k in range(cfg.members)]})"
-                if cfg.members > 1 else "")
              + ", dataset = stage 1's queries"
              + (f" and {cfg.explore_episodes} exploration episodes ({_exploration(cfg)})."
                 if cfg.explore_episodes else " only.")
@@ -424,10 +363,10 @@ def run_pipeline(scenario: str, out_dir: str | Path, config: PipelineConfig | No
     lines += [f"- update {r['iteration']}: {r.get(metric, float('nan')):.2f} s"
               + (" (chosen)" if r["iteration"] == chosen["iteration"] else "")
               for r in curve]
-    if cfg.cycle_step_s:
+    if o.cycle_step_s:
         lines += ["", f"The chosen controller runs a {chosen_cycle} s shared cycle (the "
                   f"stage-1 plan's: {nes_plan.shared_cycle_s} s; learned, at most "
-                  f"{cfg.cycle_step_s:g} s away)."]
+                  f"{o.cycle_step_s:g} s away)."]
     lines += ["", "Offline MADDPG's mean plan: the chosen controller's mean greens over the "
               "training data's states as a fixed-time plan (`marl/mean_plan.json`; "
               "docs/offline.md).", "", "Figures: `nes/figures/*.png`, `bench/waiting_time.png`."]
@@ -448,43 +387,6 @@ def _settings(changes: dict) -> str:
     def fmt(v):
         return ",".join(map(str, v)) if isinstance(v, tuple) else str(v)
     return ", ".join(f"{k}={fmt(v)}" for k, v in changes.items())
-
-
-def member_seed(seed: int, k: int) -> int:
-    """Training seed of the pipeline's offline member ``k`` (member 0: the pipeline's seed)."""
-    return seed + 1000 * k
-
-
-def _train_ensemble(data_dir: Path, plan: SignalPlan, config: OfflineConfig, members: int,
-                    out: Path, evaluate: Callable, say: Callable[[str], None],
-                    on_update: Callable[[int], None] = lambda done: None) -> list[dict]:
-    """Train ``members`` offline runs (``out/member{k}``, training seeds :func:`member_seed`),
-    one after the other, then join their checkpoints of each iteration (those every member
-    wrote) into an ensemble evaluated on ``config.eval_seeds``: the curve the checkpoint is
-    chosen from, in ``out/ensemble{members}/`` (``ensemble-NNNNNN.pt``, ``curve.json``).
-    Resumable: a member continues from its checkpoint, and a row already evaluated is kept
-    only if it joined the same member files."""
-    runs = []
-    for k in range(members):
-        say(f"  member {k + 1} of {members} (training seed {member_seed(config.seed, k)})")
-        cfg = dataclasses.replace(config, seed=member_seed(config.seed, k))
-        curve = OfflineTrainer(data_dir, plan, cfg, out / f"member{k}").train(
-            progress=lambda it, logs, k=k: on_update(k * config.iterations + it))
-        runs.append({r["iteration"]: r["policy"] for r in curve})
-    folder = out / f"ensemble{members}"
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / "curve.json"
-    done = {r["iteration"]: r for r in json.loads(path.read_text())} if path.exists() else {}
-    curve = []
-    for it in sorted(set.intersection(*(set(r) for r in runs))):
-        paths = [r[it] for r in runs]
-        if done.get(it, {}).get("members") != paths:
-            policy = export_ensemble(paths, folder / f"ensemble-{it:06d}.pt", {"iteration": it})
-            done[it] = {"iteration": it, "policy": str(policy), "members": paths,
-                        **evaluate(str(policy), config.eval_seeds)}
-        curve.append(done[it])
-        atomic_write_text(path, json.dumps(curve, indent=1))
-    return curve
 
 
 def _exploration(cfg: PipelineConfig) -> str:

@@ -177,12 +177,9 @@ def record_episode(root: str, chunk_id: str, scenario: str | Scenario, source, s
 
 
 def record_plan_episode(root: str, chunk_id: str, scenario, plan_json: str, seed: int,
-                        episode: int, env_kwargs: dict, source: str = "nes",
-                        jitter_s: float = 0.0) -> EpisodeResult:
-    """One NES query, recorded (used by the NES evaluators' workers); with ``jitter_s`` the plan
-    runs with per-cycle zero-sum noise of that std (``PlanSource(zero_sum=True)``)."""
-    return record_episode(root, chunk_id, scenario,
-                          PlanSource(plan_json, float(jitter_s), source, zero_sum=jitter_s > 0),
+                        episode: int, env_kwargs: dict, source: str = "nes") -> EpisodeResult:
+    """One NES query, recorded (used by the NES evaluators' workers)."""
+    return record_episode(root, chunk_id, scenario, PlanSource(plan_json, 0.0, source),
                           seed, episode, env_kwargs)
 
 

@@ -11,11 +11,6 @@ value targets (sections "batch augmentation" and "surrogate reward clipping").
   k * delta_s (so the shared cycle becomes C - k delta_s for all), the same next state, and the
   rewards of the remaining sampling steps with the 1 / ell normalization recomputed,
   ``r' = -(sum_{m >= k} W_m) / ell'``, ``ell' = (C - k delta_s) / delta_s``.
-  With ``mode="per_agent"`` (the paper's scheme read per intersection) a shift k is kept while
-  *any* intersection is still in its first green: the row is agent i's shortened cycle for each
-  agent i in its first green through step k (``("agents", "augment_valid")`` True), and carries
-  the other agents' *recorded remaining schedule* from step k (each green minus the time it has
-  already run in the trace, 0 for a green that is over) as their action.
 - :func:`truncated_value_targets` builds, for every sampling step s of every cycle and every
   agent j, the phase code i of agent j at s and the target ``mean of the per-step rewards from s to
   the end of phase i`` (phase i = green i and the transition after it), the paper's Q-bar_i.
@@ -23,8 +18,6 @@ value targets (sections "batch augmentation" and "surrogate reward clipping").
   starts: the paper's phase-start states ``s'_i`` at which the critic's target evaluates Q-bar_i;
   :class:`PhaseStartStates` is the replay transform that writes those steps with the data and
   gathers the states into each sampled batch.
-- :func:`episodes_near_plan` selects the episodes that stayed near a plan (SRC's ``near_base``
-  fit of ``c_i``).
 """
 
 from __future__ import annotations
@@ -94,27 +87,6 @@ class SurrogateRewardClipping(Transform):
         return tensordict
 
 
-def episodes_near_plan(transitions: TensorDictBase, greens: torch.Tensor,
-                       max_s: float) -> tuple[torch.Tensor, torch.Tensor]:
-    """The transitions of the episodes that never left ``max_s`` seconds of a plan.
-
-    An episode's distance to the plan ``greens`` [N, P] (padded like the data) is the largest
-    ``|executed green - plan green|`` over its cycles and real greens (``phase_mask``), in
-    seconds; with ``max_s`` = the actor's bound delta these are the episodes the bounded actor
-    could have produced. Returns ``(mask [T] bool, distance [T])`` (distance of each
-    transition's episode).
-    """
-    act = transitions["agents", "action"].float()
-    real = transitions["agents", "phase_mask"].bool()
-    g = torch.as_tensor(greens, dtype=torch.float32)
-    dev = ((act - g).abs() * real).flatten(1).amax(1)                      # [T]
-    _, inv = torch.unique(transitions["episode"].reshape(-1), return_inverse=True)
-    ep = torch.zeros(int(inv.max()) + 1 if inv.numel() else 0).scatter_reduce(
-        0, inv, dev, "amax", include_self=False)
-    dist = ep[inv]
-    return dist <= max_s, dist
-
-
 # -- batch augmentation ---------------------------------------------------------------------------
 
 class BatchAugmentation(Transform):
@@ -127,30 +99,21 @@ class BatchAugmentation(Transform):
     the cycles' traces are. ``factor`` = new size / old size of the last expansion.
     ``expand(transitions, steps)`` is the same expansion called directly.
 
-    ``mode``: ``"joint"`` (a shift k only while every intersection is in its first green, every
-    first green shortened together) or ``"per_agent"`` (while any is; the rows also get
-    ``("agents", "augment_valid")`` [N] bool: True for the agents whose first green the row
-    shortens, whose losses the row may enter; the others' action is their remaining schedule).
-    Offsets: an intersection whose greens start ``("agents", "switch_delay_s")`` seconds after
-    the cycle's start (its own next cycle start) runs the tail of its previous cycle first.
+    A shift k is kept only while every intersection is in its first green, every first green
+    shortened together. Offsets: an intersection whose greens start ``("agents",
+    "switch_delay_s")`` seconds after the cycle's start (its own next cycle start) runs the
+    tail of its previous cycle first.
     A shift k is then valid for it while its greens have not started (``k delta_s`` at most its
     delay: its action is unchanged, the tail is not part of it) or while they have and it is
     still in their first green, which is shortened by the seconds it has run,
     ``k delta_s - delay``: the remaining schedule, exactly what the env runs from that state.
-    With every delay 0 this is the rule above. ``per_agent`` mode reads the remaining schedule
-    from the trace's sampling steps, which is exact only when cycles start together: it refuses
-    data with a delay.
+    With every delay 0 this is the rule above.
     """
 
-    MODES = ("joint", "per_agent")
-
-    def __init__(self, delta_s: int, steps: TensorDictBase | None = None, mode: str = "joint"):
+    def __init__(self, delta_s: int, steps: TensorDictBase | None = None):
         super().__init__()
-        if mode not in self.MODES:
-            raise ValueError(f"batch augmentation mode={mode!r}; valid: {list(self.MODES)}")
         self.delta_s = delta_s
         self.steps = steps
-        self.mode = mode
         self.factor = 1.0
 
     def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:
@@ -188,32 +151,25 @@ class BatchAugmentation(Transform):
 
     def _runs(self, transitions: TensorDictBase, steps: TensorDictBase) -> np.ndarray:
         """[T, N]: per agent, how many shifts k = 0, 1, ... from its cycle's start are valid in
-        a row (class docstring), capped at the cycle's length (joint mode: the same for all,
-        every agent's shortest). Without offsets: its first-green run from the cycle's start.
+        a row (class docstring), capped at the cycle's length: the same for all, every agent's
+        shortest. Without offsets: its first-green run from the cycle's start.
         With a delay, the steps before its greens start are valid (its action is unchanged),
         then its first-green run from the first sampling step at or after their start."""
         start = transitions["trace", "start"].reshape(-1).numpy()
         length = transitions["trace", "length"].reshape(-1).numpy()
         delay = self.switch_delays(transitions)                            # [T, N]
-        if self.mode == "per_agent" and delay.any():
-            raise ValueError("batch augmentation mode='per_agent' reads the remaining schedule "
-                             "from the trace, exact only when cycles start together; this data "
-                             "has intersections whose greens start after the cycle's start "
-                             "(offsets): use mode='joint'")
         first = -(-delay // int(self.delta_s))                             # [T, N] step index
         table = self.first_green_run(steps, per_agent=True)                # [S + 1, N]
         rows = np.minimum(start[:, None] + first, table.shape[0] - 1)
         inside = first < length[:, None]
         run = first + np.where(inside, np.take_along_axis(table, rows, 0)
                                if rows.size else rows, 0)                  # [T, N]
-        if self.mode == "joint":
-            run = np.repeat(run.min(-1, keepdims=True), run.shape[1], axis=1)
+        run = np.repeat(run.min(-1, keepdims=True), run.shape[1], axis=1)
         return np.minimum(run, length[:, None])
 
     def _shifts(self, transitions: TensorDictBase, steps: TensorDictBase) -> np.ndarray:
         """Per transition, how many shifts k = 1, 2, ... it has: those while steps start ..
-        start + k are all in the first green of every agent (``joint``) or of at least one
-        (``per_agent``), k < the cycle's length."""
+        start + k are all in the first green of every agent, k < the cycle's length."""
         runs = self._runs(transitions, steps)
         return np.clip(runs.max(-1) - 1, 0, None) if runs.size else np.zeros(0, np.int64)
 
@@ -222,30 +178,10 @@ class BatchAugmentation(Transform):
         steps = self.steps if steps is None else steps
         return int(transitions.batch_size[0] + self._shifts(transitions, steps).sum())
 
-    @staticmethod
-    def remaining_schedule(action: torch.Tensor, ran_steps: torch.Tensor, now: torch.Tensor,
-                           delta_s: float) -> torch.Tensor:
-        """The greens still to run from a trace step on, [..., P] seconds.
-
-        ``action`` [..., P]: the cycle's greens; ``ran_steps`` [..., P]: how many trace steps
-        before this one each green has run; ``now`` [...]: the phase code at this step (green
-        index, -1 in a transition). A green is over (0) once the trace has left it; the one
-        running keeps its green minus the steps it has run; later ones are whole.
-        """
-        p = torch.arange(action.shape[-1])
-        over = (ran_steps > 0) & (now[..., None] != p)
-        left = (action - ran_steps * delta_s).clamp_min(0.0)
-        return torch.where(over, torch.zeros_like(action), left)
-
     def expand(self, transitions: TensorDictBase, steps: TensorDictBase) -> TensorDict:
         d = float(self.delta_s)
-        per_agent = self.mode == "per_agent"
         T = transitions.batch_size[0]
         first = transitions.clone().set("augment_k", torch.zeros(T, dtype=torch.int64))
-        act0 = transitions["agents", "action"]
-        N, P = act0.shape[-2:]
-        if per_agent:
-            first.set(("agents", "augment_valid"), torch.ones(T, N, dtype=torch.bool))
         runs = torch.as_tensor(self._runs(transitions, steps))             # [T, N]
         shifts = torch.as_tensor(self._shifts(transitions, steps))         # [T]
         M = int(shifts.sum())
@@ -282,14 +218,6 @@ class BatchAugmentation(Transform):
         ran_s = (k[:, None] * d - torch.as_tensor(self.switch_delays(transitions))[t_idx]
                  ).clamp_min(0)
         act[..., 0] = torch.where(valid, act[..., 0] - ran_s.to(act.dtype), act[..., 0])
-        if per_agent and not bool(valid.all()):
-            codes = steps["agents", "green"].long()[rows_of]                 # [T, K, N]
-            codes = torch.where(inside[..., None], codes, -1)
-            hot = (codes[..., None] == torch.arange(P)).long()               # [T, K, N, P]
-            ran = (hot.cumsum(1) - hot)[t_idx, k]                            # steps before k
-            now = codes[t_idx, k]                                            # [M, N]
-            left = self.remaining_schedule(act, ran.to(act.dtype), now, d)
-            act = torch.where(valid[..., None], act, left)
         rows["agents", "action"] = act
         rows["next", "reward"] = (-(r_glob) / ell).float().reshape(M, 1)
         rows["next", "agents", "reward"] = (-(r_loc) / ell[:, None]).float()[..., None]
@@ -299,8 +227,6 @@ class BatchAugmentation(Transform):
         rows["trace", "length"] = (length[t_idx] - k).to(
             transitions["trace", "length"].dtype).reshape(rows["trace", "length"].shape)
         rows["augment_k"] = k
-        if per_agent:
-            rows["agents", "augment_valid"] = valid
         result = torch.cat([first, rows])
         self.factor = result.batch_size[0] / max(T, 1)
         return result

@@ -9,17 +9,16 @@ from tsc_algos.maddpg.modules import (
     TruncatedValueNet,
     UnboundedActors,
 )
-from tsc_algos.maddpg.policy import (
-    DeployedPolicy,
-    EnsemblePolicy,
-    export_ensemble,
-    export_policy,
-    load_policy,
-    mean_plan,
+from tsc_algos.maddpg.policy import DeployedPolicy, export_policy, load_policy, mean_plan
+from tsc_algos.maddpg.trainer import (
+    COMPONENTS,
+    OFFLINE_PRESETS,
+    OfflineConfig,
+    OfflineTrainer,
+    process_evaluator,
 )
-from tsc_algos.maddpg.trainer import COMPONENTS, OfflineConfig, OfflineTrainer, process_evaluator
 
-__all__ = ["COMPONENTS", "Actors", "BoundedActors", "CentralCritics", "DeployedPolicy",
-           "EnsemblePolicy", "Normalizer", "OfflineConfig", "OfflineMADDPGLoss", "OfflineTrainer",
-           "TruncatedValueLoss", "TruncatedValueNet", "UnboundedActors", "export_ensemble",
-           "export_policy", "load_policy", "mean_plan", "process_evaluator"]
+__all__ = ["COMPONENTS", "OFFLINE_PRESETS", "Actors", "BoundedActors", "CentralCritics",
+           "DeployedPolicy", "Normalizer", "OfflineConfig", "OfflineMADDPGLoss", "OfflineTrainer",
+           "TruncatedValueLoss", "TruncatedValueNet", "UnboundedActors", "export_policy",
+           "load_policy", "mean_plan", "process_evaluator"]

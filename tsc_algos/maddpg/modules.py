@@ -74,82 +74,27 @@ def last_greens_mask(obs_dims: Sequence[int], n_greens: Sequence[int], max_obs: 
     return mask
 
 
-_LANE_FEATURES = {"counts": (0, 1), "queue": (0,)}  # rows of 'default': queue, vehicles, ...
-
-
-def actor_feature_mask(kind: str, spec) -> torch.Tensor | None:
-    """[N, D] mask (1 = keep) of the lane features the actors read (``None``: all of them).
-
-    The ``default`` observation is per agent ``[queue (L), vehicles (L), speed ratio (L),
-    mean waiting (L), last greens / C (n), time fraction]``; ``kind`` keeps the named rows
-    of its lanes and the tail (the last greens are dropped by ``mask_last_greens``)."""
-    if kind == "all":
-        return None
-    if spec.observation != "default":
-        raise ValueError(f"actor_features={kind!r} picks lane features of the 'default' "
-                         f"observation; the dataset's is {spec.observation!r} (use 'all')")
-    keep = torch.zeros(len(spec.agents), spec.max_obs)
-    for j, (d, n) in enumerate(zip(spec.obs_dims, spec.n_greens)):
-        lanes = (d - n - 1) // 4
-        for row in _LANE_FEATURES[kind]:
-            keep[j, row * lanes:(row + 1) * lanes] = 1.0
-        keep[j, d - n - 1:d] = 1.0
-    return keep
-
-
-def check_actor_inputs(inputs: Sequence[Sequence[int]] | None, n_agents: int
-                       ) -> list[list[int]]:
-    """``inputs`` as lists of agent indices, each agent's own first (``None``: own only);
-    ``ValueError`` naming the agent for a malformed entry."""
-    if inputs is None:
-        return [[j] for j in range(n_agents)]
-    inputs = [list(ins) for ins in inputs]
-    if len(inputs) != n_agents:
-        raise ValueError(f"actor inputs for {len(inputs)} agents; expected {n_agents}")
-    for j, ins in enumerate(inputs):
-        if (not ins or ins[0] != j or len(set(ins)) != len(ins)
-                or not all(isinstance(k, int) and 0 <= k < n_agents for k in ins)):
-            raise ValueError(f"agent {j}'s actor inputs {ins}: expected distinct agent indices "
-                             f"in [0, {n_agents}), its own ({j}) first")
-    return inputs
-
-
 class Actors(nn.Module):
     """The decentralized actors of all agents: the base class of every actor kind.
 
     One MLP per agent maps agent j's own (normalized) observation, its first ``D_j`` entries, to
     ``n_j`` raw outputs; a subclass's :meth:`squash` turns them into greens (seconds). The loss,
     the trainer and the deployed policy use only what this class defines (``raw``,
-    ``agent_action``, ``forward``, ``obs_dims``, ``n_greens``, ``P``, ``inputs``), so they accept
-    any kind: :class:`BoundedActors`, :class:`UnboundedActors`.
-
-    ``inputs`` (default: each agent its own observation only) lists, per agent, the agents
-    whose observations its network reads, its own first: with the neighbouring intersections'
-    (:func:`tsc_env.network.neighbouring_signals`) an actor sees the queues upstream of its own
-    lanes, the platoons that reach it within the next cycle. Execution stays per
-    intersection, each reading its own and its neighbours' detectors.
+    ``agent_action``, ``forward``, ``obs_dims``, ``n_greens``, ``P``), so they accept any
+    kind: :class:`BoundedActors`, :class:`UnboundedActors`.
     """
 
     def __init__(self, obs_dims: Sequence[int], n_greens: Sequence[int], obs_norm: Normalizer,
-                 hidden: Sequence[int] = (64, 64),
-                 inputs: Sequence[Sequence[int]] | None = None):
+                 hidden: Sequence[int] = (64, 64)):
         super().__init__()
         self.obs_dims, self.n_greens = list(obs_dims), list(n_greens)
-        N = len(self.obs_dims)
-        self.inputs = check_actor_inputs(inputs, N)
         self.obs_norm = obs_norm
-        self.nets = nn.ModuleList(mlp(sum(self.obs_dims[k] for k in ins), n, hidden)
-                                  for ins, n in zip(self.inputs, n_greens))
+        self.nets = nn.ModuleList(mlp(d, n, hidden) for d, n in zip(self.obs_dims, n_greens))
         self.P = max(n_greens)
 
     def raw(self, obs: torch.Tensor, j: int) -> torch.Tensor:
-        """Agent j's network output from the observations it reads ([..., n_j]): its own,
-        then those of its ``inputs``."""
-        o = self.obs_norm(obs)
-        ins = self.inputs[j]
-        if len(ins) == 1:
-            return self.nets[j](o[..., j, : self.obs_dims[j]])
-        return self.nets[j](torch.cat([o[..., k, : self.obs_dims[k]] for k in ins], dim=-1))
+        """Agent j's network output from its own observation ([..., n_j])."""
+        return self.nets[j](self.obs_norm(obs)[..., j, : self.obs_dims[j]])
 
     def squash(self, raw: torch.Tensor, j: int) -> torch.Tensor:
         """Agent j's greens [..., n_j] from its raw outputs (each actor kind defines it)."""
@@ -164,11 +109,6 @@ class Actors(nn.Module):
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         """All agents' greens [..., N, P] from observations [..., N, D] (each its own)."""
         return torch.stack([self.agent_action(obs, j) for j in range(len(self.nets))], dim=-2)
-
-    def half_range(self, j: int) -> torch.Tensor:
-        """Agent j's per-green half range in seconds ([n_j]): the unit of the loss's per-state
-        terms (deviation penalty, behaviour cloning), as TD3+BC's actions in [-1, 1]."""
-        raise NotImplementedError
 
     def nearest_feasible(self, greens: torch.Tensor, like: torch.Tensor, j: int) -> torch.Tensor:
         """Agent j's greens [..., n_j] nearest to ``greens`` within its actor's bounds, on the
@@ -243,15 +183,6 @@ class BoundedActors(Actors):
     cycle that the env undoes by its projection (the NES data contains other cycles than the
     base plan's).
 
-    ``plan_step_s > 0`` (``"exact"`` only) adds a learned *state-independent* shift of each
-    green, ``plan_step_s tanh(plan_shift)`` (the parameter ``plan_shift`` [N, P], zero at the
-    start), before the projection: ``d = project(plan_step_s tanh(plan_shift) + delta tanh(f(o)))``
-    within ``+-(plan_step_s + delta)``. The actor then takes a fixed-plan step of up to
-    ``plan_step_s`` seconds, whose gradient is the critic's averaged over every state of the batch,
-    while its state-dependent part stays within ``delta``: a wide network bound instead lets
-    the critic's errors in single states swing the greens by the whole bound
-    (docs/offline.md, "Wide exploration and a wider bound").
-
     ``cycle_step_s > 0`` (``"exact"`` only) moves the *shared cycle*: one learned parameter
     ``cycle_shift`` for all intersections (zero at the start), the cycle change
     ``c = cycle_step_s tanh(cycle_shift)`` seconds, and every intersection's deviations are
@@ -274,28 +205,24 @@ class BoundedActors(Actors):
     def __init__(self, obs_dims, n_greens, obs_norm, base_greens: torch.Tensor, delta_s: float,
                  hidden=(64, 64), projection: str = "centered",
                  min_greens: torch.Tensor | None = None, max_greens: torch.Tensor | None = None,
-                 plan_step_s: float = 0.0, cycle_step_s: float = 0.0,
-                 inputs: Sequence[Sequence[int]] | None = None):
-        super().__init__(obs_dims, n_greens, obs_norm, hidden, inputs)
+                 cycle_step_s: float = 0.0):
+        super().__init__(obs_dims, n_greens, obs_norm, hidden)
         if projection not in self.PROJECTIONS:
             raise ValueError(f"projection={projection!r}; valid: {list(self.PROJECTIONS)}")
-        for name, v in (("plan_step_s", plan_step_s), ("cycle_step_s", cycle_step_s)):
-            if not (math.isfinite(v) and v >= 0):
-                raise ValueError(f"{name}={v!r}; expected seconds >= 0 (0: off)")
-            if v > 0 and projection != "exact":
-                raise ValueError(f"{name}={v} needs projection='exact' (got {projection!r}): "
-                                 "only the exact projection keeps the shifted greens feasible")
+        if not (math.isfinite(cycle_step_s) and cycle_step_s >= 0):
+            raise ValueError(f"cycle_step_s={cycle_step_s!r}; expected seconds >= 0 (0: off)")
+        if cycle_step_s > 0 and projection != "exact":
+            raise ValueError(f"cycle_step_s={cycle_step_s} needs projection='exact' (got "
+                             f"{projection!r}): only the exact projection keeps the greens "
+                             "feasible on a moved cycle")
         base = torch.as_tensor(base_greens, dtype=torch.float32)
         self.register_buffer("base", base)  # [N, P]
         self.delta_s = float(delta_s)
-        self.plan_step_s = float(plan_step_s)
         self.cycle_step_s = float(cycle_step_s)
         self.projection = projection
-        if self.plan_step_s > 0:
-            self.plan_shift = nn.Parameter(torch.zeros_like(base))  # [N, P], tanh units
         if self.cycle_step_s > 0:
             self.cycle_shift = nn.Parameter(torch.zeros(1))  # one for all, tanh units
-        reach = self.delta_s + self.plan_step_s + self.cycle_step_s
+        reach = self.delta_s + self.cycle_step_s
         lo = -reach * torch.ones_like(base)
         hi = reach * torch.ones_like(base)
         if min_greens is not None:
@@ -333,8 +260,6 @@ class BoundedActors(Actors):
             return self.base[j, :n] + 0.0 * t
         if self.projection == "exact":
             u = self.delta_s * t
-            if self.plan_step_s > 0:
-                u = u + self.plan_step_s * torch.tanh(self.plan_shift[j, :n])
             total = self.cycle_change_s() if self.cycle_step_s > 0 else None
             d = project_zero_sum_box(u, self.dev_low[j, :n], self.dev_high[j, :n], total)
             return self.base[j, :n] + d
@@ -348,10 +273,6 @@ class BoundedActors(Actors):
                                       sign * self.delta_s * torch.ones_like(state_dict[prefix +
                                                                                        "base"]))
         super()._load_from_state_dict(state_dict, prefix, *args, **kwargs)
-
-    def half_range(self, j: int) -> torch.Tensor:
-        """delta for every green (the state-dependent band is base + plan step +- delta)."""
-        return torch.full((self.n_greens[j],), self.delta_s, device=self.base.device)
 
     def nearest_feasible(self, greens: torch.Tensor, like: torch.Tensor, j: int) -> torch.Tensor:
         """Within the deviation bounds; ``"free"``: each green clipped on its own, otherwise
@@ -369,19 +290,14 @@ class UnboundedActors(Actors):
     """greens = lo + (hi - lo) * sigmoid(f(o)) over the plan bounds (the ablation's actor)."""
 
     def __init__(self, obs_dims, n_greens, obs_norm, low: torch.Tensor, high: torch.Tensor,
-                 hidden=(64, 64), inputs: Sequence[Sequence[int]] | None = None):
-        super().__init__(obs_dims, n_greens, obs_norm, hidden, inputs)
+                 hidden=(64, 64)):
+        super().__init__(obs_dims, n_greens, obs_norm, hidden)
         self.register_buffer("low", torch.as_tensor(low, dtype=torch.float32))
         self.register_buffer("high", torch.as_tensor(high, dtype=torch.float32))
 
     def squash(self, raw: torch.Tensor, j: int) -> torch.Tensor:
         n = self.n_greens[j]
         return self.low[j, :n] + (self.high[j, :n] - self.low[j, :n]) * torch.sigmoid(raw)
-
-    def half_range(self, j: int) -> torch.Tensor:
-        """(hi - lo) / 2 per green (at least 1 s)."""
-        n = self.n_greens[j]
-        return ((self.high[j, :n] - self.low[j, :n]) / 2).clamp_min(1.0)
 
     def nearest_feasible(self, greens: torch.Tensor, like: torch.Tensor, j: int) -> torch.Tensor:
         """Each green clipped to its range (the cycle is free here, as the actor's is)."""
@@ -432,22 +348,15 @@ class CentralCritics(_ActionInput):
     pessimistic estimate of clipped double Q (TD3) and SAC-N (An et al. 2021): where the data do
     not pin Q down the members disagree and the minimum is low, so the actor is not drawn to
     the critics' extrapolation.
-
-    ``layer_norm``: each hidden layer's pre-activations are normalized over its units (no
-    learned scale or shift, so the state dict is the same): a critic's output is then bounded
-    by its last layer's weights whatever the input, which keeps its values for actions far
-    from the data's from growing without limit (Ball et al. 2023, offline data in RL).
     """
 
     def __init__(self, n_agents: int, obs_dim: int, n_greens_max: int, obs_norm: Normalizer,
                  action_scale_s: float, hidden: Sequence[int] = (256, 256),
-                 action_norm: Normalizer | None = None, ensemble: int = 1,
-                 layer_norm: bool = False):
+                 action_norm: Normalizer | None = None, ensemble: int = 1):
         super().__init__()
         if int(ensemble) != ensemble or ensemble < 1:
             raise ValueError(f"ensemble={ensemble}; expected an integer >= 1 (critics per agent)")
         self.obs_norm = obs_norm
-        self.layer_norm = bool(layer_norm)
         self.n_agents, self.ensemble = n_agents, int(ensemble)
         self._init_action_norm(n_agents, n_greens_max, action_scale_s, action_norm)
         d = n_agents * (obs_dim + n_greens_max)
@@ -477,8 +386,6 @@ class CentralCritics(_ActionInput):
             b = torch.stack([ls[depth].bias for ls in layers])        # [count, out]
             h = torch.matmul(h, w.transpose(-1, -2)) + b.unsqueeze(-2)
             if depth < len(layers[0]) - 1:
-                if self.layer_norm:
-                    h = nn.functional.layer_norm(h, h.shape[-1:])
                 h = torch.relu(h)
         return h.squeeze(-1)
 

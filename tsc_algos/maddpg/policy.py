@@ -17,18 +17,6 @@ the flag is stripped before the actor sees the observation. Any other length is 
 comparisons): a missing agent's actor is fed the env's filled observation as it is (flag
 stripped); an observation that is ``None`` or not finite is then an error.
 
-Ensembles (:func:`export_ensemble`, ``tsc ensemble``): one file with the payloads of several
-exported policies trained for the same intersections (other training seeds, say), read by
-``load_policy`` like a single policy (:class:`EnsemblePolicy`), so ``tsc bench policy:ENS.pt``
-runs it. Each agent runs the members' mean greens, clipped to the plan's bounds and projected
-onto its cycle in whole seconds (what the env runs as it is). Members with a learned
-shared-cycle change may end on different cycles: the ensemble runs on their median cycle (the
-lower median for an even count), whose member's base plan is its plan and its fixed-time
-fallback. Offline training ends at another controller for every seed of the initialization and
-minibatches (each member's critics extrapolate differently where the data are thin); the mean
-keeps what they agree on. Averaging the *weights* of one run's checkpoints is another thing
-(``benchmarks/average_checkpoints.py``). What it gains on arterial5: docs/offline.md,
-"Ensembles of training seeds".
 """
 
 from __future__ import annotations
@@ -37,7 +25,7 @@ import io
 import math
 import os
 import pickle
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -50,7 +38,6 @@ from tsc_env.plan import SignalPlan
 from tsc_env.util import atomic_write_bytes
 
 FORMAT = "tsc-policy/1"
-ENSEMBLE_KIND = "ensemble"
 
 
 def export_policy(actors: Actors, base_plan: SignalPlan, spec: DatasetSpec,
@@ -78,9 +65,7 @@ def export_policy(actors: Actors, base_plan: SignalPlan, spec: DatasetSpec,
                "obs_dims": list(spec.obs_dims), "n_greens": list(spec.n_greens),
                "delta_s": getattr(actors, "delta_s", None),
                "projection": getattr(actors, "projection", None),
-               "plan_step_s": getattr(actors, "plan_step_s", 0.0),
                "cycle_step_s": cycle_step,
-               "actor_inputs": actors.inputs,
                "base_plan": base_plan.to_json(),
                "spec": spec.to_dict(), "info": info}
     return _save_payload(payload, path)
@@ -194,13 +179,9 @@ class DeployedPolicy:
 
 
 def load_policy(path: str | os.PathLike, fallback: bool = True) -> DeployedPolicy:
-    """The exported policy at ``path`` (one policy, or an ensemble of them:
-    :func:`export_ensemble`); ``fallback=False``: no fixed-time fallback (see the
+    """The exported policy at ``path``; ``fallback=False``: no fixed-time fallback (see the
     module docstring)."""
-    data = read_payload(path)
-    if data["kind"] == ENSEMBLE_KIND:
-        return ensemble_from_payload(data, fallback=fallback)
-    return policy_from_payload(data, fallback=fallback)
+    return policy_from_payload(read_payload(path), fallback=fallback)
 
 
 def read_payload(path: str | os.PathLike) -> dict:
@@ -217,6 +198,14 @@ def read_payload(path: str | os.PathLike) -> dict:
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         fmt = data.get("format") if isinstance(data, dict) else type(data).__name__
         raise ValueError(f"{path} is not a tsc policy (format {fmt!r}; expected {FORMAT!r})")
+    # what earlier versions could write and this one no longer runs (tsc at commit 1b72e47 does)
+    inputs = data.get("actor_inputs") or []
+    if (data.get("kind") not in ("bounded", "unbounded") or float(data.get("plan_step_s") or 0)
+            or any(len(ins) > 1 for ins in inputs)):
+        raise ValueError(f"{path}: a policy of a removed option (kind {data.get('kind')!r}, "
+                         f"plan_step_s {data.get('plan_step_s')}, actor inputs {inputs}); "
+                         "valid: a bounded or unbounded policy of the actors' own observations "
+                         "without a plan step (docs/offline.md, What was tried)")
     return data
 
 
@@ -230,90 +219,12 @@ def policy_from_payload(data: Mapping, fallback: bool = True) -> DeployedPolicy:
         actors = BoundedActors(data["obs_dims"], data["n_greens"], norm, torch.zeros(N, P),
                                data["delta_s"],
                                projection=data.get("projection") or "centered",
-                               plan_step_s=float(data.get("plan_step_s") or 0.0),
-                               cycle_step_s=float(data.get("cycle_step_s") or 0.0),
-                               inputs=data.get("actor_inputs"))
+                               cycle_step_s=float(data.get("cycle_step_s") or 0.0))
     else:
         actors = UnboundedActors(data["obs_dims"], data["n_greens"], norm, torch.zeros(N, P),
-                                 torch.zeros(N, P), inputs=data.get("actor_inputs"))
+                                 torch.zeros(N, P))
     actors.load_state_dict(data["state_dict"])
     return DeployedPolicy(actors, plan, list(spec.agents), D, fallback=fallback)
-
-
-# -- ensembles ----------------------------------------------------------------------------
-def _median_member(cycles: Sequence[float | None]) -> int:
-    """Index of a member with the median cycle (the lower median for an even count; members
-    with equal cycles have the same plan); members without one shared cycle count as 0."""
-    order = sorted(range(len(cycles)), key=lambda i: (cycles[i] or 0.0, i))
-    return order[(len(order) - 1) // 2]
-
-
-def export_ensemble(member_paths: Sequence[str | os.PathLike], path: str | os.PathLike,
-                    info: Mapping | None = None) -> Path:
-    """Write the ensemble of the exported policies at ``member_paths`` to ``path`` atomically.
-
-    Refused (``ValueError``) with fewer than two members, a member that is itself an ensemble,
-    or members trained for other intersections or observations than the first's."""
-    paths = [Path(p) for p in member_paths]
-    if len(paths) < 2:
-        raise ValueError(f"an ensemble needs at least 2 member policies; got {len(paths)}")
-    payloads = [read_payload(p) for p in paths]
-    first = payloads[0]
-    for p, data in zip(paths, payloads):
-        if data["kind"] == ENSEMBLE_KIND:
-            raise ValueError(f"{p} is an ensemble already; give its members instead")
-        for key in ("obs_dims", "n_greens"):
-            if data[key] != first[key]:
-                raise ValueError(f"{p}: {key} {data[key]} differ from {paths[0]}'s "
-                                 f"{first[key]}: members must be trained for the same "
-                                 "intersections")
-        if data.get("projection") == "free":
-            raise ValueError(f"{p}: a policy of the free bounded action (each intersection on "
-                             "its own cycle) cannot join an ensemble, which runs the mean "
-                             "greens on the plan's cycles; valid members: the exact, centered "
-                             "or unbounded forms")
-        if data["spec"]["agents"] != first["spec"]["agents"]:
-            raise ValueError(f"{p}: agents {data['spec']['agents']} differ from {paths[0]}'s "
-                             f"{first['spec']['agents']}")
-    cycles = [SignalPlan.from_json(d["base_plan"]).shared_cycle_s for d in payloads]
-    chosen = _median_member(cycles)
-    payload = {"format": FORMAT, "kind": ENSEMBLE_KIND, "members": payloads,
-               "base_plan": payloads[chosen]["base_plan"], "spec": first["spec"],
-               "info": {**dict(info or {}), "members": [str(p) for p in paths],
-                        "member_cycles_s": cycles, "cycle_member": chosen}}
-    return _save_payload(payload, path)
-
-
-class EnsemblePolicy(DeployedPolicy):
-    """``policy(observations, missing=None) -> greens``: the members' mean greens on the
-    ensemble's base plan (module docstring). ``fallback`` as :class:`DeployedPolicy`'s."""
-
-    def __init__(self, members: Sequence[DeployedPolicy], base_plan: SignalPlan,
-                 fallback: bool = True):
-        first = members[0]
-        super().__init__(first.actors, base_plan, first.agents, first.max_obs, fallback)
-        self.members = list(members)
-
-    def agent_greens(self, obs: torch.Tensor, j: int) -> np.ndarray:
-        """The mean of the members' greens of agent ``j`` on the ensemble's plan."""
-        agent = self.agents[j]
-        n = self.base_plan[agent].n_greens
-        greens = np.mean([m.actors.agent_action(obs, j)[:n].double().numpy()
-                          for m in self.members], axis=0)
-        return self.on_base_cycle(agent, greens)
-
-    def batch_greens(self, observations: torch.Tensor) -> torch.Tensor:
-        """The members' mean greens [T, N, P] over padded observations [T, N, D] (before the
-        projection onto the ensemble's cycle: :func:`~tsc_algos.maddpg.mean_plan` applies it to
-        the mean)."""
-        with torch.no_grad():
-            return torch.stack([m.actors(observations).double() for m in self.members]).mean(0)
-
-
-def ensemble_from_payload(data: Mapping, fallback: bool = True) -> EnsemblePolicy:
-    """The :class:`EnsemblePolicy` of a payload written by :func:`export_ensemble`."""
-    members = [policy_from_payload(m, fallback=False) for m in data["members"]]
-    return EnsemblePolicy(members, SignalPlan.from_json(data["base_plan"]), fallback=fallback)
 
 
 def mean_plan(policy: DeployedPolicy, observations: torch.Tensor) -> SignalPlan:
@@ -324,8 +235,9 @@ def mean_plan(policy: DeployedPolicy, observations: torch.Tensor) -> SignalPlan:
     field are the base plan's.
 
     On arterial5 this plan kept the whole gain over the NES plan of the delta-10 controllers
-    (docs/offline.md, "the controller's own fixed plan") but not of every controller (the
-    cycle-step controller of ``make demo``: its mean plan is 4% above the NES plan): what an
+    (docs/research/offline-log.md, "Longer training, the controller's own fixed plan") but
+    not of every controller (the cycle-step controller: its mean plan is 4% above the NES
+    plan): what an
     engineer who deploys fixed time would take from the offline stage, to be benched before.
     """
     obs = torch.as_tensor(observations, dtype=torch.float32)

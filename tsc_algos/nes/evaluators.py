@@ -37,16 +37,15 @@ class Evaluator(Protocol):
 
 
 def _query(scenario: Scenario, plan_json: str, seed: int, env_kwargs: dict,
-           record_root: str | None = None, record: tuple[str, int] | None = None,
-           record_jitter_s: float = 0.0) -> EpisodeResult:
+           record_root: str | None = None, record: tuple[str, int] | None = None
+           ) -> EpisodeResult:
     """One query; with ``record`` = (chunk id, episode) its cycles and traces are written to the
-    dataset at ``record_root`` (atomically; an existing chunk is kept), the plan run with
-    per-cycle zero-sum jitter of ``record_jitter_s`` seconds (seeded by the seed and episode)."""
+    dataset at ``record_root`` (atomically; an existing chunk is kept)."""
     if record_root is not None and record is not None:
         from tsc_algos.data.collect import record_plan_episode
 
         return record_plan_episode(record_root, record[0], scenario, plan_json, seed, record[1],
-                                   env_kwargs, jitter_s=record_jitter_s)
+                                   env_kwargs)
     # the fitness is never an emission metric: SUMO runs without its emissions device (~20%
     # faster, the same traffic) unless env_kwargs asks for it
     return run_plan(scenario, load_plan_or_schedule(plan_json), seed,
@@ -61,16 +60,14 @@ class SequentialEvaluator:
     """Runs each query in this process, one after the other."""
 
     def __init__(self, scenario: str | Scenario, record_root: str | None = None,
-                 record_jitter_s: float = 0.0, **env_kwargs):
+                 **env_kwargs):
         self.scenario = get_scenario(scenario)
         self.record_root = record_root
-        self.record_jitter_s = float(record_jitter_s)
         self.env_kwargs = env_kwargs
 
     def evaluate(self, plans: Sequence[SignalPlan | PlanSchedule], seed: int,
                  record: Sequence[tuple[str, int]] | None = None) -> list[EpisodeResult]:
-        return [_query(self.scenario, p.to_json(), seed, self.env_kwargs, self.record_root, r,
-                       self.record_jitter_s)
+        return [_query(self.scenario, p.to_json(), seed, self.env_kwargs, self.record_root, r)
                 for p, r in zip(plans, _records(plans, record))]
 
     def close(self) -> None:
@@ -83,10 +80,9 @@ class ProcessPoolEvaluator:
 
     def __init__(self, scenario: str | Scenario, workers: int | None = None, *,
                  max_retries: int = 3, record_root: str | None = None,
-                 record_jitter_s: float = 0.0, **env_kwargs):
+                 **env_kwargs):
         self.scenario = get_scenario(scenario)
         self.record_root = record_root
-        self.record_jitter_s = float(record_jitter_s)
         self.env_kwargs = env_kwargs
         self._pool = WorkerPool(workers, max_retries=max_retries)
         self.workers = self._pool.workers
@@ -99,7 +95,7 @@ class ProcessPoolEvaluator:
     def evaluate(self, plans: Sequence[SignalPlan | PlanSchedule], seed: int,
                  record: Sequence[tuple[str, int]] | None = None) -> list[EpisodeResult]:
         return self._pool.map(_query, [(self.scenario, p.to_json(), seed, self.env_kwargs,
-                                        self.record_root, r, self.record_jitter_s)
+                                        self.record_root, r)
                                        for p, r in zip(plans, _records(plans, record))])
 
     def close(self) -> None:
@@ -111,12 +107,11 @@ class RayEvaluator:
 
     def __init__(self, scenario: str | Scenario, workers: int | None = None, *,
                  address: str | None = None, max_retries: int = 3,
-                 record_root: str | None = None, record_jitter_s: float = 0.0, **env_kwargs):
+                 record_root: str | None = None, **env_kwargs):
         import ray
 
         self.scenario = get_scenario(scenario)
         self.record_root = record_root
-        self.record_jitter_s = float(record_jitter_s)
         self.env_kwargs = env_kwargs
         self._started_ray = not ray.is_initialized()
         if self._started_ray:
@@ -134,7 +129,7 @@ class RayEvaluator:
         import ray
 
         refs = [self._remote.remote(self.scenario, p.to_json(), seed, self.env_kwargs,
-                                    self.record_root, r, self.record_jitter_s)
+                                    self.record_root, r)
                 for p, r in zip(plans, _records(plans, record))]
         return list(ray.get(refs))
 
@@ -147,11 +142,10 @@ class RayEvaluator:
 
 def make_evaluator(kind: str, scenario: str | Scenario, workers: int | None = None,
                    ray_address: str | None = None, record_root: str | None = None,
-                   record_jitter_s: float = 0.0, **env_kwargs) -> Evaluator:
+                   **env_kwargs) -> Evaluator:
     """``"sequential"``, ``"process"`` (default) or ``"ray"``; with ``record_root`` every query
-    given a chunk id is recorded into that dataset (with ``record_jitter_s``: its plan jittered
-    per cycle, :attr:`tsc_algos.nes.NESConfig.record_jitter_s`)."""
-    rec = {"record_root": record_root, "record_jitter_s": record_jitter_s}
+    given a chunk id is recorded into that dataset."""
+    rec = {"record_root": record_root}
     if kind == "sequential":
         return SequentialEvaluator(scenario, **rec, **env_kwargs)
     if kind == "process":

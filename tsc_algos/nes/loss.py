@@ -96,27 +96,3 @@ class NESLoss(LossModule):
         est = self.estimate(tensordict).detach()
         loss = -(est * self.theta).sum()
         return TensorDict({"loss_nes": loss, "grad_norm_estimate": est.norm()}, batch_size=[])
-
-
-def adapted_sigma(sigma: float, perturbation: torch.Tensor, shaped_fitness: torch.Tensor,
-                  sigma_lr: float) -> float:
-    """SNES-style step-size adaptation of the scalar perturbation scale (seconds).
-
-    ``log sigma <- log sigma + (sigma_lr / 2) sum_i u_i (r_i - 1)``, with ``r_i`` member i's
-    squared perturbation norm over the generation's mean (``||delta_i||^2 / mean_j
-    ||delta_j||^2``, so the constraint repair and rounding, which change every norm alike, do
-    not bias it) and utilities ``u_i = 4 F_i / n`` (centered ranks scaled to sum |u| = 1, the
-    size of SNES's utilities). Members farther out that did better grow sigma, nearer ones that
-    did better shrink it. ``sigma_lr = 0`` keeps sigma (the paper's fixed scale); SNES's default
-    is ``(3 + ln d) / (5 sqrt d)`` for ``d`` parameters.
-    """
-    if sigma_lr == 0:
-        return float(sigma)
-    delta = torch.as_tensor(perturbation, dtype=torch.float64)
-    fit = torch.as_tensor(shaped_fitness, dtype=torch.float64).reshape(-1)
-    sq = (delta ** 2).sum(-1)
-    if not float(sq.mean()) > 0:
-        return float(sigma)
-    r = sq / sq.mean()
-    u = 4.0 * fit / fit.numel()
-    return float(sigma * torch.exp(0.5 * sigma_lr * (u * (r - 1.0)).sum()))

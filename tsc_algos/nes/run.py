@@ -101,9 +101,6 @@ def run_nes(scenario: str | Scenario, out_dir: str | Path, config: NESConfig, *,
             on_generation(row)
 
     record = record and config.periods == 1  # a schedule's queries are not recorded
-    if config.record_jitter_s and not record:
-        raise ValueError(f"record_jitter_s={config.record_jitter_s}: the queries of this run are "
-                         "not recorded (record=False), so there is nothing to jitter")
     record_root = None
     if record:  # every query's cycles and traces: the offline stage's batch data
         from tsc_algos.data.collect import dataset_spec_for
@@ -113,8 +110,7 @@ def run_nes(scenario: str | Scenario, out_dir: str | Path, config: NESConfig, *,
             out / "dataset", dataset_spec_for(scenario),
             {"collection": "nes", "config": vars(config) | {"eval_seeds": list(
                 config.eval_seeds)}}).root)
-    ev = make_evaluator(evaluator, scenario, workers, ray_address, record_root=record_root,
-                        record_jitter_s=config.record_jitter_s)
+    ev = make_evaluator(evaluator, scenario, workers, ray_address, record_root=record_root)
     try:
         trainer = make_trainer(base, ev, config, out_dir=out, on_generation=log,
                                record=record, window_s=(scenario.begin_s, scenario.end_s))

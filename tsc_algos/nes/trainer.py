@@ -28,7 +28,7 @@ import torch
 from tensordict import TensorDict
 
 from tsc_algos.nes.evaluators import Evaluator
-from tsc_algos.nes.loss import NESLoss, PlanParameters, adapted_sigma, centered_ranks
+from tsc_algos.nes.loss import NESLoss, PlanParameters, centered_ranks
 from tsc_algos.nes.perturbation import (
     SAMPLERS,
     PerturbationSampler,
@@ -40,12 +40,14 @@ from tsc_env.seeds import HELDOUT_SEEDS
 from tsc_env.util import atomic_write_text, short_repr
 
 FITNESS_METRICS = ("waiting_time_s", "delay_s", "objective", "travel_time_s")
-OPTIMIZERS = ("sgd", "adam")
 METHODS = ("nes", "cmaes")
 CYCLES = ("auto", "shared", "own")
 # what a checkpoint written before a field existed ran with
 LEGACY_CONFIG = {"method": "nes", "offsets": False, "offset_sigma_s": 15.0, "cycle": "auto",
-                 "periods": 1, "sigma_lr": 0.0, "period_warmup": 0.0}
+                 "periods": 1, "period_warmup": 0.0}
+# fields of earlier versions that this one removed, with the behaviour it keeps: a checkpoint
+# of another value cannot be resumed here (tsc at commit 1b72e47 resumes it)
+REMOVED_FIELDS = {"sigma_lr": 0.0, "optimizer": "sgd", "record_jitter_s": 0.0}
 
 
 @dataclass
@@ -68,14 +70,6 @@ class NESConfig:
     """perturbation scale, seconds"""
     lr: float = 15.0
     """alpha of the NES update"""
-    sigma_lr: float = 0.0
-    """SNES-style adaptation of sigma (method nes): its learning rate, 0 = the paper's fixed
-    sigma; SNES's default is (3 + ln d) / (5 sqrt d), 0.30 for arterial5's 14 greens
-    (tsc_algos.nes.loss.adapted_sigma). The update's step in seconds then grows in proportion
-    to sigma, as in SNES (the learning rate is scaled by (sigma / sigma_0)^2 for sgd,
-    sigma / sigma_0 for adam)"""
-    optimizer: str = field(default="sgd", metadata={"choices": OPTIMIZERS})
-    """torch optimizer of the update (SGD with lr alpha is the paper's eq. ES_update)"""
     sampler: str = field(default="least_phases", metadata={"choices": SAMPLERS})
     """perturbation sampler (tsc_algos.nes.perturbation)"""
     other_scale: str = "n"
@@ -102,12 +96,6 @@ class NESConfig:
     (a single-plan CMA-ES), before the periods are searched apart from its result, each
     green's step size carried over (tsc_algos.nes.cmaes); 0 = every period's greens from the
     first query (three times the parameters in the same budget)"""
-    record_jitter_s: float = 0.0
-    """per-cycle zero-sum Gaussian jitter (std, seconds per green) on every recorded query: the
-    member's plan runs with its greens moved cycle by cycle around it (each intersection's mean
-    noise removed, so its cycle is kept), so the dataset's actions vary within an episode; the
-    member's fitness is that jittered episode's. 0 = each query runs its plan unchanged (the
-    paper). Needs recorded queries (tsc nes, a single plan)"""
     seed: int = 0
     """seed of the perturbations and of the generations' SUMO seeds"""
     eval_seeds: tuple[int, ...] = HELDOUT_SEEDS
@@ -116,19 +104,11 @@ class NESConfig:
     def __post_init__(self) -> None:
         if self.fitness not in FITNESS_METRICS:
             raise ValueError(f"fitness={self.fitness!r}; valid: {list(FITNESS_METRICS)}")
-        if self.optimizer not in OPTIMIZERS:
-            raise ValueError(f"optimizer={self.optimizer!r}; valid: 'sgd', 'adam'")
         if self.method not in METHODS:
             raise ValueError(f"method={self.method!r}; valid: {list(METHODS)}")
         if self.offsets and self.method != "cmaes":
             raise ValueError("offsets=True: offsets are searched by method='cmaes' only (the "
                              "paper's NES searches the greens)")
-        if not (self.sigma_lr >= 0 and np.isfinite(self.sigma_lr)):
-            raise ValueError(f"sigma_lr={self.sigma_lr!r}; expected a finite value >= 0 "
-                             "(0 = fixed sigma)")
-        if self.sigma_lr > 0 and self.method != "nes":
-            raise ValueError(f"sigma_lr={self.sigma_lr}: step-size adaptation is NES's "
-                             "(CMA-ES adapts its own step size)")
         if self.cycle not in CYCLES:
             raise ValueError(f"cycle={self.cycle!r}; valid: {list(CYCLES)}")
         if self.cycle == "own" and self.method != "cmaes":
@@ -143,13 +123,6 @@ class NESConfig:
         if not (0.0 <= self.period_warmup < 1.0):
             raise ValueError(f"period_warmup={self.period_warmup!r}; expected a fraction of "
                              "the budget in [0, 1)")
-        if not (self.record_jitter_s >= 0 and np.isfinite(self.record_jitter_s)):
-            raise ValueError(f"record_jitter_s={self.record_jitter_s!r}; expected a finite "
-                             "value >= 0 seconds (0 = no jitter)")
-        if self.record_jitter_s > 0 and self.periods > 1:
-            raise ValueError(f"record_jitter_s={self.record_jitter_s}: a schedule's queries "
-                             f"(periods={self.periods}) are not recorded, so there is nothing to "
-                             "jitter")
         if not self.offset_sigma_s > 0:
             raise ValueError(f"offset_sigma_s={self.offset_sigma_s!r}; expected > 0 seconds")
         if self.method == "nes" and (self.pairs < 1 or self.budget < 2 * self.pairs):
@@ -174,7 +147,7 @@ class NESState:
     optimizer_state: dict | None = None
     history: list[dict] = field(default_factory=list)
     sigma: float | None = None
-    """the current perturbation scale, seconds (adapted with ``sigma_lr``; None: the config's)"""
+    """the perturbation scale, seconds (None: the config's)"""
 
 
 class NESTrainer:
@@ -199,8 +172,7 @@ class NESTrainer:
         theta0 = self.geometry.feasible_point(base_plan.to_vector())
         self.params = PlanParameters(torch.as_tensor(theta0))
         self.loss = NESLoss(self.params, config.sigma)
-        opt_cls = torch.optim.SGD if config.optimizer == "sgd" else torch.optim.Adam
-        self.optimizer = opt_cls(self.params.parameters(), lr=config.lr)
+        self.optimizer = torch.optim.SGD(self.params.parameters(), lr=config.lr)  # eq. ES_update
         self.state = NESState(theta=theta0.tolist(), sigma=float(config.sigma))
         self._logger = None
         if self.out_dir is not None:
@@ -224,7 +196,6 @@ class NESTrainer:
             self.params.theta.copy_(torch.tensor(st["theta"], dtype=torch.float64))
         if st.get("optimizer_state") is not None:
             self.optimizer.load_state_dict(_optimizer_from_json(st["optimizer_state"]))
-        self._set_sigma(self.sigma)  # after the optimizer's state, whose lr it rescales
 
     def _checkpoint(self) -> None:
         if self.checkpoint_path is None:
@@ -236,18 +207,8 @@ class NESTrainer:
     # -- the loop ----------------------------------------------------------------------------
     @property
     def sigma(self) -> float:
-        """The perturbation scale of the next generation, seconds."""
+        """The perturbation scale of the generations, seconds."""
         return self.config.sigma if self.state.sigma is None else float(self.state.sigma)
-
-    def _set_sigma(self, sigma: float) -> None:
-        """Sample, estimate and step at ``sigma``: the sampler's and the loss's scale, and the
-        learning rate that keeps the step in seconds proportional to sigma (SNES's)."""
-        self.state.sigma = float(sigma)
-        self.sampler.sigma = float(sigma)
-        self.loss.sigma.fill_(float(sigma))
-        ratio = float(sigma) / self.config.sigma
-        for group in self.optimizer.param_groups:
-            group["lr"] = self.config.lr * ratio ** (2 if self.config.optimizer == "sgd" else 1)
 
     @property
     def theta(self) -> np.ndarray:
@@ -278,8 +239,6 @@ class NESTrainer:
         with torch.no_grad():
             projected = self.geometry.feasible_point(self.theta)
             self.params.theta.copy_(torch.as_tensor(projected))
-        if cfg.sigma_lr > 0:
-            self._set_sigma(adapted_sigma(sigma, batch["perturbation"], shaped, cfg.sigma_lr))
         self.state.generation += 1
         self.state.queries += len(plans)
         self.state.theta = self.theta.tolist()
@@ -361,6 +320,12 @@ def checked_resume_config(path: Path, config: NESConfig, base_plan: SignalPlan,
         raise ValueError(f"{path} was written for another base plan; use a new --out or the "
                          "same --plan")
     saved = LEGACY_CONFIG | saved
+    removed = {k: saved.pop(k, v) for k, v in REMOVED_FIELDS.items()}
+    gone = sorted(k for k, v in removed.items() if v != REMOVED_FIELDS[k])
+    if gone:
+        raise ValueError(f"{path} was written with removed options "
+                         f"{ {k: removed[k] for k in gone} }; resume it with tsc at commit "
+                         "1b72e47, or use a new --out")
     ours = jsonable(asdict(config))
     saved.pop("budget", None)
     ours.pop("budget")  # a larger budget extends a run

@@ -8,7 +8,8 @@ Every recorded state (cycle start) of the dataset goes through the policy's acto
 greens per intersection, clipped to the plan's bounds and projected onto its cycle in whole
 seconds, replace the base plan's. No simulator runs: the states are the training data's, never
 the validation or held-out seeds'. ``tsc bench --controllers plan:OUT`` then says how much of the
-controller's gain a fixed plan keeps (docs/offline.md, "Longer training, and a second round").
+controller's gain a fixed plan keeps (docs/research/offline-log.md, "Longer training, and a
+second round").
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ from), and ``<stem>-c<C>p.json``, the greens scaled in proportion to their lengt
 projected (the splits kept). Then ``tsc bench`` runs the plan and all of them on the seeds
 (validation seeds for a choice, never the held-out ones), and the summary is copied to
 ``--json``. A diagnostic: the direction it measures is what the offline stage's cycle step
-has to find from data (docs/offline.md, "Moving the shared cycle").
+has to find from data (docs/research/offline-log.md, "Moving the shared cycle").
 """
 
 from __future__ import annotations

@@ -10,8 +10,8 @@ policy counts when it has all three seeds of both sets. Nothing is simulated.
 Why: the project's protocol chooses every setting on validation seeds 20000-20002 and reports on
 held-out 10000-10002. When the variants compared differ by less than the seeds' noise, the
 choice is made on noise; this shows at what spread of validation waiting the ranking carries
-over to the held-out seeds and where it stops (docs/offline.md, "How well the validation seeds
-rank the controllers").
+over to the held-out seeds and where it stops (docs/research/offline-log.md, "How well the
+validation seeds rank the controllers").
 
 How to run (repository root)::
 
