@@ -133,3 +133,18 @@ def test_run_episode_runs_a_plan_controller_around_its_own_plan(user_model, tmp_
     want = run_plan(sc, other, 0).metrics.to_dict()
     assert got["waiting_time_s"] == want["waiting_time_s"]
     assert got != run_controller(str(user_model), "current", 0).to_dict()
+
+
+def test_bench_runs_the_scenario_object_it_is_given(short_arterial5, tmp_path):
+    """A Scenario passed to the bench runs as it is (here: arterial5 cut to 600 s), not as the
+    scenario its name resolves to (the whole 30 minutes); its rows carry that name."""
+    from tsc_env.bench import run_bench
+    from tsc_env.rollout import run_controller
+
+    got = run_bench([short_arterial5], ["current"], [0], tmp_path / "b", workers=1)
+    (row,) = got["rows"]
+    assert row["scenario"] == "arterial5"
+    want = run_controller(short_arterial5, "current", 0).metrics.to_dict()
+    assert row["waiting_time_s"]["mean"] == pytest.approx(want["waiting_time_s"])
+    full = run_controller("arterial5", "current", 0).metrics.to_dict()
+    assert want["arrived"] < full["arrived"]

@@ -320,8 +320,8 @@ def run_pipeline(scenario: str | Scenario, out_dir: str | Path,
     say(f"stage 3: evaluation on the held-out seeds {list(eval_seeds)}")
     controllers = ["current", f"plan:{plan_path}", f"policy:{policy_path}",
                    f"plan:{fixed_path}", *baselines]
-    bench = run_bench([str(scenario)], controllers, list(eval_seeds), out / "bench",
-                      workers=workers)
+    bench = run_bench([scenario if isinstance(scenario, str) else sc], controllers,
+                      list(eval_seeds), out / "bench", workers=workers)
     names = {controllers[0]: "current plan", controllers[1]: f"stage-1 plan ({search})",
              controllers[2]: "offline MADDPG",
              controllers[3]: "offline MADDPG's mean plan (fixed time)"}

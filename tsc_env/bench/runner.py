@@ -28,12 +28,13 @@ from tsc_env.bench.report import episode_key, write_tables
 from tsc_env.controllers import get_controller
 from tsc_env.faults import FaultModel, parse_faults
 from tsc_env.rollout import WorkerPool, run_controller
-from tsc_env.scenarios import get_scenario
+from tsc_env.scenarios import Scenario, get_scenario
 from tsc_env.util import atomic_write_text
 
 
-def run_bench_episode(scenario: str, controller: str, seed: int, plan_json: str | None = None,
-                      faults: str | None = None, fault_fill: str = "zeros") -> dict:
+def run_bench_episode(scenario: str | Scenario, controller: str, seed: int,
+                      plan_json: str | None = None, faults: str | None = None,
+                      fault_fill: str = "zeros") -> dict:
     """One bench episode (in a worker): its metrics, plus the realized ``missing_fraction``
     with ``faults`` (a spec string, see :mod:`tsc_env.faults`)."""
     kwargs = {} if faults is None else {"faults": faults, "fault_fill": fault_fill}
@@ -58,8 +59,9 @@ def fault_specs(faults: str | Sequence[str | None] | None) -> list[str | None]:
     return out or [None]
 
 
-def run_bench(scenarios: Sequence[str], controllers: Sequence[str], seeds: Sequence[int],
-              out_dir: str | Path, workers: int | None = None, max_retries: int = 3,
+def run_bench(scenarios: Sequence[str | Scenario], controllers: Sequence[str],
+              seeds: Sequence[int], out_dir: str | Path, workers: int | None = None,
+              max_retries: int = 3,
               progress: Callable[[str], None] | None = None,
               faults: str | Sequence[str | None] | None = None,
               fault_fill: str = "zeros") -> dict:
@@ -77,8 +79,12 @@ def run_bench(scenarios: Sequence[str], controllers: Sequence[str], seeds: Seque
             raise ValueError(f"controller {c!r} runs outside the env (SUMO's own detectors), so "
                              f"camera faults {[f for f in specs if f]} cannot apply to it; bench "
                              "it without --faults")
+    # each scenario resolved once (a name, a .sumocfg path or the Scenario itself); the tables
+    # and results.json name it by the name given, or by its own name
+    resolved = {(s if isinstance(s, str) else s.name): get_scenario(s) for s in scenarios}
+    scenarios = list(resolved)
     for sc_name in scenarios:
-        agents = get_scenario(sc_name).current_plan().tls_ids
+        agents = resolved[sc_name].current_plan().tls_ids
         for f in specs:
             if f is not None:
                 parse_faults(f).validate(agents)
@@ -88,7 +94,7 @@ def run_bench(scenarios: Sequence[str], controllers: Sequence[str], seeds: Seque
     done: dict[str, dict] = json.loads(path.read_text())["episodes"] if path.exists() else {}
     plans: dict[tuple[str, str], str | None] = {}
     for sc_name in scenarios:
-        sc = get_scenario(sc_name)
+        sc = resolved[sc_name]
         for c in controllers:
             ctrl = get_controller(c)
             if ctrl.plan is not None and any(episode_key(sc_name, c, s, f, fault_fill) not in done
@@ -111,7 +117,8 @@ def run_bench(scenarios: Sequence[str], controllers: Sequence[str], seeds: Seque
     # the same process (see WorkerPool)
     with WorkerPool(workers, max_retries=max_retries, fresh_worker_per_task=True) as pool:
         pool.map(run_bench_episode,
-                 [(sc, c, s, plans.get((sc, c)), f, fault_fill) for sc, c, s, f in todo],
+                 [(resolved[sc], c, s, plans.get((sc, c)), f, fault_fill)
+                  for sc, c, s, f in todo],
                  on_result=lambda i, metrics: record(todo[i], metrics))
     return write_tables(done, scenarios, controllers, seeds, out, faults=specs,
                         fault_fill=fault_fill)
