@@ -370,7 +370,9 @@ def build_parser(commands: Collection[str] | None = None,
                                                         "actuated", "random"],
                    help="current, webster[:greenwave], max-pressure, delay-based, actuated, "
                         "sotl[:THETA[,GAIN]], bounded-pressure[:plan=PATH,delta=S,scale=V,"
-                        "cycle=C], random, plan:PATH, policy:PATH, policy-nofallback:PATH, "
+                        "cycle=C], cycle-adaptation[:unified|:coordinated] (SUMO's "
+                        "tlsCycleAdaptation / tlsCoordinator), random, plan:PATH, policy:PATH, "
+                        "policy-nofallback:PATH, "
                         "module:callable (callable(env) -> policy), or a name of the "
                         "tsc.controllers entry points")
     p.add_argument("--seeds", type=int, nargs="+", default=list(HELDOUT_SEEDS),

@@ -15,6 +15,9 @@ spec                      what
                           schedule JSON (``tsc search --periods K``), run per period
 ``bounded-pressure``      the base plan plus ``delta tanh((p_g - mean p) / scale)`` per green
                           (``:plan=PATH,delta=S,scale=V``; :mod:`~.bounded_pressure`)
+``cycle-adaptation``      SUMO's ``tlsCycleAdaptation.py`` plan from the demand (routed with
+                          seed 0); ``:unified`` one cycle for all, ``:coordinated`` that with
+                          ``tlsCoordinator.py``'s offsets (:mod:`~.sumo_tools`)
 ========================= ====================================================================
 
 ``tsc_algos`` adds ``policy:PATH`` and ``policy-nofallback:PATH`` (trained controllers) through
@@ -119,6 +122,22 @@ def _random(arg: str | None) -> Controller:
     return Controller("random", make_policy=RandomPolicy)
 
 
+def _cycle_adaptation(arg: str | None) -> Controller:
+    from functools import partial
+
+    from tsc_env.controllers.sumo_tools import MODES, cycle_adaptation_plan
+
+    mode = arg or "own"
+    if mode not in MODES[1:] and arg is not None:
+        raise ValueError(f"controller 'cycle-adaptation' takes no argument, 'unified' or "
+                         f"'coordinated'; got cycle-adaptation:{arg}")
+    return Controller("cycle-adaptation" + (f":{arg}" if arg else ""),
+                      plan=partial(cycle_adaptation_plan, mode=mode, seed=0))
+
+
+_cycle_adaptation.usage = "cycle-adaptation[:unified|:coordinated]"
+
+
 def _plan(path: str | None) -> Controller:
     if not path:
         raise ValueError("controller 'plan' needs a plan JSON file: plan:PATH")
@@ -140,5 +159,6 @@ def register_builtins() -> None:
                           ("max-pressure", _max_pressure), ("actuated", _actuated),
                           ("random", _random), ("plan", _plan),
                           ("bounded-pressure", bounded_pressure_controller),
-                          ("delay-based", _delay_based), ("sotl", _sotl)):
+                          ("delay-based", _delay_based), ("sotl", _sotl),
+                          ("cycle-adaptation", _cycle_adaptation)):
         register_controller(name, factory, builtin=True)
