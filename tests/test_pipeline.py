@@ -55,14 +55,25 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
                  "--eval-every", "2", "--explore-episodes", "2", "--workers", "2",
                  "--out", str(out)]) == 0
     report = (out / "report.md").read_text()
-    for name in ("current plan", STAGE1, "offline MADDPG", "webster", "actuated"):
+    for name in ("current plan", STAGE1, "offline MADDPG", "webster", "actuated",
+                 "cycle-adaptation:coordinated"):
         assert f"| {name} " in report
     assert ("Preset: **default**, with budget=20, explore_episodes=2, iterations=4, "
             "eval_every=2." in report)
     queries = json.loads((out / "summary.json").read_text())["nes"]["queries"]
     assert 0 < queries <= 20  # whole CMA-ES generations within the budget
-    assert f"Stage 1: CMA-ES with offsets, {queries} queries (budget 20" in report
-    assert "Baselines: webster, max-pressure, actuated." in report
+    # the start: the better of today's plan and SUMO's tools' on the validation seeds
+    from tsc_algos.pipeline import START_CANDIDATES
+
+    start = json.loads((out / "summary.json").read_text())["start"]
+    scores = [json.loads((out / "start" / f"{k}-validation.json").read_text())
+              ["metrics"]["waiting_time_s"] for k in range(len(START_CANDIDATES))]
+    assert start == START_CANDIDATES[int(np.argmin(scores))]
+    name = "today's plan" if start == "current" else start
+    assert (f"Stage 1: CMA-ES with offsets from {name} (the better start on the validation "
+            f"seeds), {queries} queries (budget 20" in report)
+    assert ("Baselines: webster, max-pressure, cycle-adaptation:coordinated, actuated."
+            in report)
     assert len(list((out / "nes" / "dataset" / "chunks").iterdir())) == queries
     # the offline stage trained on the stage-1 queries and the two exploration episodes
     assert len(list((out / "data" / "chunks").iterdir())) == queries + 2
@@ -235,3 +246,31 @@ def test_cli_preset_sets_the_defaults_and_options_override_it():
         PRESETS["default"], method="nes", offsets=False)
     with pytest.raises(SystemExit):
         parse_args(["pipeline", "--preset", "fast"])
+
+
+def test_stage_1_starts_from_the_plan_it_is_given(monkeypatch, tmp_path):
+    """``--start`` (a plan JSON file here) is the plan stage 1's search starts from; an unknown
+    start is refused before anything runs."""
+    import tsc_algos.pipeline as pipeline
+    from tsc_env.scenarios import get_scenario
+
+    base = get_scenario("arterial5").current_plan()
+    greens = list(base["J1"].greens_s)
+    greens[0], greens[1] = greens[0] + 2, greens[1] - 2  # zero-sum: the same cycle
+    start = base.with_greens({"J1": greens})
+    start.save(tmp_path / "start.json")
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def run_nes(scenario, out, config, base_plan=None, base_name=None, **kwargs):
+        seen.update(plan=base_plan, name=base_name)
+        raise Stop
+
+    monkeypatch.setattr(pipeline, "run_nes", run_nes)
+    with pytest.raises(Stop):
+        pipeline.run_pipeline("arterial5", tmp_path / "p", start=str(tmp_path / "start.json"))
+    assert seen["plan"] == start and seen["plan"] != base
+    with pytest.raises(ValueError, match="plan 'nowhere'"):
+        pipeline.run_pipeline("arterial5", tmp_path / "q", start="nowhere")

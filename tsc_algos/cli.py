@@ -106,23 +106,11 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def _fixed_time_plan(spec: str, scenario):
-    """A plan for ``tsc timespace`` and the start of ``tsc nes`` / ``tsc search``: 'current', a
-    plan JSON file, or a fixed-time controller's plan (``webster``, ``webster:greenwave``,
-    ``plan:PATH``; Webster's is calibrated on one run of the current plan, SUMO seed 0).
-    Starting a search from Webster's plan helps where today's plan is a uniform template
-    (grid4x4: docs/benchmarks.md)."""
-    if spec == "current" or spec.endswith(".json") or Path(spec).is_file():
-        return _load_plan(spec, scenario)
-    from tsc_env.controllers import get_controller
+    """A plan for ``tsc timespace`` and the start of ``tsc nes`` / ``tsc search``
+    (:func:`tsc_env.controllers.fixed_time_plan`)."""
+    from tsc_env.controllers import fixed_time_plan
 
-    try:
-        ctrl = get_controller(spec)
-    except ValueError:
-        ctrl = None
-    if ctrl is None or ctrl.plan is None or ctrl.make_policy is not None:
-        raise ValueError(f"--plan {spec!r}: expected 'current', a plan JSON file or a fixed-time "
-                         "controller (webster, webster:greenwave, plan:PATH)")
-    return ctrl.plan(scenario)
+    return fixed_time_plan(spec, scenario)
 
 
 def cmd_timespace(args: argparse.Namespace) -> int:

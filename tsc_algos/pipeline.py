@@ -51,6 +51,7 @@ from tsc_algos.maddpg.trainer import (
 from tsc_algos.nes.run import run_nes
 from tsc_algos.nes.trainer import FITNESS_METRICS, METHODS, NESConfig
 from tsc_env.bench import run_bench
+from tsc_env.controllers import fixed_time_plan
 from tsc_env.plan import SignalPlan
 from tsc_env.scenarios import Scenario, get_scenario
 from tsc_env.seeds import HELDOUT_SEEDS, VALIDATION_SEEDS
@@ -75,6 +76,11 @@ class PipelineConfig:
     offsets: bool = True
     """stage 1 searches one offset per intersection after the first too (method cmaes only;
     --no-offsets keeps the current plan's)"""
+    start: str = "best"
+    """stage 1's starting plan: 'best' (of today's plan and SUMO's tools' coordinated plan,
+    cycle-adaptation:coordinated, the lower mean fitness on the validation seeds), 'current'
+    (today's), a plan JSON file or a fixed-time controller's plan (webster, webster:greenwave,
+    cycle-adaptation[:unified|:coordinated])"""
     fitness: str = field(default=NESConfig.fitness, metadata={"choices": FITNESS_METRICS})
     """metric stage 1 minimizes and stage 2's checkpoint is chosen on (RESCO maps such as
     cologne8: delay_s)"""
@@ -103,9 +109,11 @@ class PipelineConfig:
     """SUMO seeds the offline checkpoints and the stage-1 plan are evaluated on; the best
     checkpoint (lowest mean of the fitness metric, waiting time for 'objective') is shipped if
     it beats the plan there. Must not overlap eval_seeds"""
-    baselines: tuple[str, ...] = ("webster", "max-pressure", "actuated")
+    baselines: tuple[str, ...] = ("webster", "max-pressure", "cycle-adaptation:coordinated",
+                                  "actuated")
     """controllers of the report besides the current plan, the stage-1 plan and the offline
-    controller (comma-separated; tsc bench's names)"""
+    controller (comma-separated; tsc bench's names; cycle-adaptation:coordinated is SUMO's own
+    tlsCycleAdaptation + tlsCoordinator plan)"""
     offline: OfflineConfig = field(default_factory=OfflineConfig)
     """stage 2's settings (its options are tsc train-offline's; its seed is this seed)"""
 
@@ -159,7 +167,7 @@ class PipelineConfig:
 
 PRESETS: dict[str, PipelineConfig] = {
     "default": PipelineConfig(),
-    "paper": PipelineConfig(method="nes", offsets=False, explore_episodes=0,
+    "paper": PipelineConfig(method="nes", offsets=False, start="current", explore_episodes=0,
                             offline=OFFLINE_PRESETS["paper"]),
 }
 """The pipeline's named settings (``tsc pipeline --preset NAME``): ``default`` (the shipped
@@ -232,6 +240,37 @@ def validate_plan(scenario: str | Scenario, plan_path: str | Path, seeds: tuple[
     return metrics
 
 
+START_CANDIDATES = ("current", "cycle-adaptation:coordinated")
+"""The plans ``start='best'`` chooses stage 1's start from: today's and SUMO's own tools'
+(tlsCycleAdaptation then tlsCoordinator, :mod:`tsc_env.controllers.sumo_tools`)."""
+
+
+def choose_start(scenario: Scenario, candidates: tuple[str, ...], seeds: tuple[int, ...],
+                 fitness: str, out: Path, workers: int = 2,
+                 say: Callable[[str], None] = lambda msg: None) -> str:
+    """The candidate plan with the lowest mean fitness on ``seeds`` (the validation seeds:
+    never the held-out ones), each evaluated once and kept in ``out`` (``<k>.json`` and
+    ``<k>-validation.json``; a candidate a tool cannot make for this map is skipped, with a
+    message)."""
+    metric = _choice_metric(fitness)
+    scores = {}
+    for k, name in enumerate(candidates):
+        try:
+            plan = fixed_time_plan(name, scenario)
+        except (RuntimeError, ValueError) as err:
+            say(f"  start candidate {name} skipped: {err}")
+            continue
+        path = out / f"{k}.json"
+        out.mkdir(parents=True, exist_ok=True)
+        plan.save(path)
+        scores[name] = validate_plan(scenario, path, seeds, out / f"{k}-validation.json",
+                                     workers)[metric]
+    best = min(scores, key=lambda n: (scores[n], candidates.index(n)))
+    say("  start: " + ", ".join(f"{n} {v:.2f}" for n, v in scores.items())
+        + f" ({metric} on the validation seeds {list(seeds)}): {best}")
+    return best
+
+
 def run_pipeline(scenario: str | Scenario, out_dir: str | Path,
                  config: PipelineConfig | None = None, *, workers: int | None = None,
                  progress: Callable[[str], None] | None = None, **settings) -> dict:
@@ -250,7 +289,15 @@ def run_pipeline(scenario: str | Scenario, out_dir: str | Path,
     nes_cfg = NESConfig(method=cfg.method, offsets=cfg.offsets, budget=budget, seed=seed,
                         eval_seeds=tuple(eval_seeds), fitness=cfg.fitness)
     eta = _Eta(budget)
-    nes = run_nes(sc, out / "nes", nes_cfg, workers=workers,
+    start_name = cfg.start
+    if start_name == "best":
+        start_name = choose_start(sc, START_CANDIDATES, cfg.validation_seeds, cfg.fitness,
+                                  out / "start", workers or 2, say)
+    start = fixed_time_plan(start_name, sc)
+    if start_name != "current":
+        say(f"  starting from {start_name} (cycles {sorted(set(start.cycles_s.values()))} s)")
+    nes = run_nes(sc, out / "nes", nes_cfg, base_plan=start, base_name=start_name,
+                  workers=workers,
                   on_generation=lambda r: say(f"  generation {r['generation']}: "
                                               f"{r['queries']}/{budget} queries, "
                                               f"{eta(r['queries'])}"))
@@ -327,10 +374,14 @@ def run_pipeline(scenario: str | Scenario, out_dir: str | Path,
              controllers[3]: "offline MADDPG's mean plan (fixed time)"}
     names[shipped["controller"]] += " **(shipped)**"
     o = offline_cfg
+    start_text = "today's plan" if start_name == "current" else start_name
+    if cfg.start == "best":
+        start_text += " (the better start on the validation seeds)"
     lines = [f"# Pipeline report: {sc.name}", "",
              f"Preset: **{preset}**" + (f", with {_settings(changes)}" if changes else "")
              + ".", "",
-             f"Stage 1: {search}, {nes['queries']} queries (budget {budget}, fitness "
+             f"Stage 1: {search} from {start_text}, "
+             f"{nes['queries']} queries (budget {budget}, fitness "
              f"{cfg.fitness}, seed {seed}). Stage 2: offline MADDPG, components "
              f"{list(components)}, delta {o.delta_s:g} s ({o.bounded_projection} projection, "
              f"critic on {o.critic_action}, {o.critic_ensemble} critic(s) per agent"
@@ -375,9 +426,9 @@ def run_pipeline(scenario: str | Scenario, out_dir: str | Path,
     lines += ["", f"Ran with: {', '.join(f'{k} {v}' for k, v in vers.items() if v is not None)}; "
               f"machine: {mach['platform']}, {mach['cpu_count']} CPUs."]
     atomic_write_text(out / "report.md", "\n".join(lines) + "\n")
-    summary = {"preset": preset, "changes": changes, "nes": nes, "curve": curve,
-               "chosen_checkpoint": chosen, "plan_validation": plan_val, "shipped": shipped,
-               "mean_plan": str(fixed_path), "bench": bench, **env}
+    summary = {"preset": preset, "changes": changes, "start": start_name, "nes": nes,
+               "curve": curve, "chosen_checkpoint": chosen, "plan_validation": plan_val,
+               "shipped": shipped, "mean_plan": str(fixed_path), "bench": bench, **env}
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1, default=str))
     return summary
 

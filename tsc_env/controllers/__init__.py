@@ -14,6 +14,7 @@ from tsc_env.controllers.registry import (
     Controller,
     ControllerError,
     available_controllers,
+    fixed_time_plan,
     get_controller,
     register_controller,
 )
@@ -31,6 +32,7 @@ __all__ = [
     "RandomPolicy",
     "actuated_additional",
     "available_controllers",
+    "fixed_time_plan",
     "get_controller",
     "register_controller",
     "run_actuated",

@@ -27,6 +27,12 @@ import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from importlib.metadata import entry_points
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from tsc_env.plan import SignalPlan
+    from tsc_env.scenarios import Scenario
 
 ENTRY_POINT_GROUP = "tsc.controllers"
 """The entry-point group that packages use to add controllers."""
@@ -186,3 +192,28 @@ def third_party_controller(spec: str) -> Controller:
         return _GuardedPolicy(_spec, policy)
 
     return Controller(spec, make_policy=make_policy)
+
+
+def fixed_time_plan(spec: str, scenario: Scenario) -> SignalPlan:
+    """The fixed-time plan ``spec`` names on ``scenario``: ``'current'``, a plan JSON file, or
+    a fixed-time controller's plan (``webster``, ``webster:greenwave``,
+    ``cycle-adaptation[:unified|:coordinated]``, ``plan:PATH``; Webster's is calibrated on one
+    run of the current plan, SUMO seed 0; SUMO's tools route the demand with seed 0). What a
+    plan search starts from (``tsc search --plan``, ``tsc pipeline --start``): a start other
+    than today's plan helps where today's is a uniform template or far from the demand (grid4x4,
+    arterial5: docs/benchmarks.md)."""
+    if spec == "current":
+        return scenario.current_plan()
+    if spec.endswith(".json") or Path(spec).is_file():
+        from tsc_env.plan import SignalPlan
+
+        return SignalPlan.load(spec)
+    try:
+        ctrl = get_controller(spec)
+    except ValueError:
+        ctrl = None
+    if ctrl is None or ctrl.plan is None or ctrl.make_policy is not None:
+        raise ValueError(f"plan {spec!r}: expected 'current', a plan JSON file or a fixed-time "
+                         "controller (webster, webster:greenwave, cycle-adaptation"
+                         "[:unified|:coordinated], plan:PATH)")
+    return ctrl.plan(scenario)

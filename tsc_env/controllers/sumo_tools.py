@@ -16,7 +16,9 @@ controller spec                            what
 ``cycle-adaptation``                       tlsCycleAdaptation's plan (each light on its own
                                            Webster cycle, the net's offsets)
 ``cycle-adaptation:unified``               the same, every light on the longest of those
-                                           cycles (the tool's ``--unified-cycle``)
+                                           cycles (the tool's ``--unified-cycle``; greens
+                                           projected onto it where the kept transitions
+                                           make the cycles differ)
 ``cycle-adaptation:coordinated``           the unified plan with tlsCoordinator's offsets
 ========================================= =================================================
 
@@ -155,5 +157,9 @@ def cycle_adaptation_plan(scenario: str | Scenario, mode: str = "own", seed: int
             logics = {k: (read_tl_logics(path).get(k, (off,))[0], phases)
                       for k, (off, phases) in logics.items()}
     plan = plan_from_tl_logics(base, logics, sc.begin_s)
+    if mode != "own" and plan.shared_cycle_s is None:
+        # one cycle for all, as the tool meant: where the network's transitions differ from
+        # the tool's uniform yellow the cycles it wrote differ by those seconds
+        plan = plan.project(max(plan.cycles_s.values()))
     return replace(plan, metadata={**dict(base.metadata or {}),
                                    "source": f"SUMO tools ({mode}), demand seed {seed}"})
