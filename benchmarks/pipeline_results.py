@@ -67,7 +67,8 @@ def main() -> int:
     p.add_argument("--scenario", default="arterial5")
     p.add_argument("--run", default=None, help="a tsc pipeline output folder to publish first")
     p.add_argument("--artifacts", required=True)
-    p.add_argument("--baselines", nargs="+", default=["webster", "max-pressure", "actuated"])
+    p.add_argument("--baselines", nargs="+",
+                   default=["webster", "max-pressure", "cycle-adaptation:coordinated", "actuated"])
     p.add_argument("--seeds", type=int, nargs="+", default=list(HELDOUT_SEEDS))
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--out", default="runs/pipeline-results", help="tsc bench's folder")

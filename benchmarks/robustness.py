@@ -8,9 +8,9 @@ without its fixed-time fallback (docs/robustness.md).
 
 Controllers: the scenario's current plan, the base plan the controller falls back to
 (``plan:PLAN``; default: the policy's own base plan, written to ``--out``), the offline MADDPG
-controller (``policy:POLICY``, default the shipped
-``benchmarks/results/artifacts/arterial5-pipeline/policy.pt``; an agent whose observation is
-missing gets the base plan's greens) and the same without the fallback
+controller (``policy:POLICY``, default the pipeline's from today's plan,
+``benchmarks/results/artifacts/arterial5-pipeline-from-current/policy.pt``; an agent whose
+observation is missing gets the base plan's greens) and the same without the fallback
 (``policy-nofallback:POLICY``, its actor acts on the env's filled observation). Faults:
 ``outage:RATE`` for each rate (random per-agent outages, geometric lengths of mean 3 cycles, see
 :mod:`tsc_env.faults`), every rate its own rows, same SUMO seeds (so the same traffic demand and,
@@ -45,7 +45,8 @@ from tsc_env.seeds import HELDOUT_SEEDS
 
 RATES = (0.0, 0.1, 0.2, 0.5, 0.8, 1.0)
 SEEDS = HELDOUT_SEEDS
-SHIPPED_POLICY = "benchmarks/results/artifacts/arterial5-pipeline/policy.pt"  # tsc pipeline's
+# the offline controller of tsc pipeline --start current
+SHIPPED_POLICY = "benchmarks/results/artifacts/arterial5-pipeline-from-current/policy.pt"
 
 
 def fallback_check(episodes: dict, scenario: str, policy_ctrl: str, base_ctrl: str,
