@@ -272,5 +272,5 @@ def test_stage_1_starts_from_the_plan_it_is_given(monkeypatch, tmp_path):
     with pytest.raises(Stop):
         pipeline.run_pipeline("arterial5", tmp_path / "p", start=str(tmp_path / "start.json"))
     assert seen["plan"] == start and seen["plan"] != base
-    with pytest.raises(ValueError, match="plan 'nowhere'"):
+    with pytest.raises(ValueError, match="start 'nowhere': expected 'current'"):
         pipeline.run_pipeline("arterial5", tmp_path / "q", start="nowhere")

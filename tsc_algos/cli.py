@@ -110,7 +110,7 @@ def _fixed_time_plan(spec: str, scenario):
     (:func:`tsc_env.controllers.fixed_time_plan`)."""
     from tsc_env.controllers import fixed_time_plan
 
-    return fixed_time_plan(spec, scenario)
+    return fixed_time_plan(spec, scenario, name="--plan")
 
 
 def cmd_timespace(args: argparse.Namespace) -> int:

@@ -293,7 +293,7 @@ def run_pipeline(scenario: str | Scenario, out_dir: str | Path,
     if start_name == "best":
         start_name = choose_start(sc, START_CANDIDATES, cfg.validation_seeds, cfg.fitness,
                                   out / "start", workers or 2, say)
-    start = fixed_time_plan(start_name, sc)
+    start = fixed_time_plan(start_name, sc, name="start")
     if start_name != "current":
         say(f"  starting from {start_name} (cycles {sorted(set(start.cycles_s.values()))} s)")
     nes = run_nes(sc, out / "nes", nes_cfg, base_plan=start, base_name=start_name,

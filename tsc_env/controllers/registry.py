@@ -194,14 +194,15 @@ def third_party_controller(spec: str) -> Controller:
     return Controller(spec, make_policy=make_policy)
 
 
-def fixed_time_plan(spec: str, scenario: Scenario) -> SignalPlan:
+def fixed_time_plan(spec: str, scenario: Scenario, name: str = "plan") -> SignalPlan:
     """The fixed-time plan ``spec`` names on ``scenario``: ``'current'``, a plan JSON file, or
     a fixed-time controller's plan (``webster``, ``webster:greenwave``,
     ``cycle-adaptation[:unified|:coordinated]``, ``plan:PATH``; Webster's is calibrated on one
     run of the current plan, SUMO seed 0; SUMO's tools route the demand with seed 0). What a
     plan search starts from (``tsc search --plan``, ``tsc pipeline --start``): a start other
     than today's plan helps where today's is a uniform template or far from the demand (grid4x4,
-    arterial5: docs/benchmarks.md)."""
+    arterial5: docs/benchmarks.md). ``name``: the parameter an unknown ``spec`` is reported
+    as (``--plan``, ``start``)."""
     if spec == "current":
         return scenario.current_plan()
     if spec.endswith(".json") or Path(spec).is_file():
@@ -213,7 +214,7 @@ def fixed_time_plan(spec: str, scenario: Scenario) -> SignalPlan:
     except ValueError:
         ctrl = None
     if ctrl is None or ctrl.plan is None or ctrl.make_policy is not None:
-        raise ValueError(f"plan {spec!r}: expected 'current', a plan JSON file or a fixed-time "
+        raise ValueError(f"{name} {spec!r}: expected 'current', a plan JSON file or a fixed-time "
                          "controller (webster, webster:greenwave, cycle-adaptation"
                          "[:unified|:coordinated], plan:PATH)")
     return ctrl.plan(scenario)
