@@ -153,3 +153,30 @@ def test_sampler_bad_arguments():
         PerturbationSampler(geom, 1.0, "x")
     with pytest.raises(ValueError, match="sigma"):
         PerturbationSampler(geom, 0.0)
+
+
+def test_a_checkpoint_of_a_removed_option_is_refused_by_name(tmp_path):
+    """A search checkpoint written by an earlier version with an option this one removed
+    (sigma adaptation, Adam, recorded jitter) is not resumed with other behaviour; the same
+    checkpoint at the removed fields' kept values (what that version wrote by default) is."""
+    import json
+
+    from tsc_algos.nes.trainer import NESConfig, checked_resume_config, write_checkpoint
+    from tsc_env.scenarios import get_scenario
+
+    plan = get_scenario("arterial5").current_plan()
+    n = len(plan.to_vector())
+    state = {"theta": plan.to_vector().tolist(), "generation": 1, "queries": 20, "history": []}
+    path = tmp_path / "checkpoint.json"
+    cfg = NESConfig()
+    for removed, ok in (({"sigma_lr": 0.0, "optimizer": "sgd", "record_jitter_s": 0.0}, True),
+                        ({"sigma_lr": 0.3}, False), ({"optimizer": "adam"}, False)):
+        write_checkpoint(path, cfg, state, plan)
+        data = json.loads(path.read_text())
+        data["config"].update(removed)
+        path.write_text(json.dumps(data))
+        if ok:
+            assert checked_resume_config(path, cfg, plan, n)["state"]["queries"] == 20
+        else:
+            with pytest.raises(ValueError, match=r"removed options .*1b72e47"):
+                checked_resume_config(path, cfg, plan, n)
