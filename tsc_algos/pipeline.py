@@ -7,9 +7,9 @@
    (on maps whose intersections run their own cycles, each its own cycle: the search's
    ``cycle='auto'``), started from the better of today's plan and SUMO's own tools' plan on
    the validation seeds (``start='best'``, ``start/``: :func:`choose_start`); ``--preset
-   paper``: the paper's NES on one shared cycle. Then ``explore/`` (``--explore-episodes``, default 100): episodes
-   of the stage-1 plan with per-cycle zero-sum noise, each with its own zero-sum plan shift and
-   shared cycle, and ``data/`` (both datasets merged);
+   paper``: the paper's NES on one shared cycle. Then ``explore/`` (``--explore-episodes``,
+   default 100): episodes of the stage-1 plan with per-cycle zero-sum noise, each with its own
+   zero-sum plan shift and shared cycle, and ``data/`` (both datasets merged);
 2. ``marl/``: offline MADDPG from that data only, around the stage-1 plan (its offsets kept:
    batch augmentation and the exported policy are exact for cycles that do not start
    together). Every checkpoint is evaluated on the *validation* seeds (worker processes), as
