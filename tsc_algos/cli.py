@@ -27,7 +27,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 from rich.table import Table
 
-from tsc_algos.config_cli import add_config_options, config_from_args
+from tsc_algos.config_cli import add_config_options, config_from_args, with_default
 from tsc_env.seeds import HELDOUT_SEEDS, VALIDATION_SEEDS
 
 console = Console(stderr=True)
@@ -286,7 +286,7 @@ class _Parser(argparse.ArgumentParser):
         if (args and str(args[0]).startswith("-") and not kwargs.get("required")
                 and default not in (None, False, argparse.SUPPRESS)
                 and "%(default)" not in (helptext or "") and helptext is not argparse.SUPPRESS):
-            kwargs["help"] = (helptext + " " if helptext else "") + "(default: %(default)s)"
+            kwargs["help"] = with_default(helptext)
         return super().add_argument(*args, **kwargs)
 
 
@@ -299,8 +299,7 @@ def _add_preset_option(parser: argparse.ArgumentParser, presets: Mapping, preset
                          f"{sorted(presets)}")
     parser.add_argument("--preset", choices=sorted(presets), default=preset,
                         help=f"named settings, every option below defaults to the preset's: "
-                             f"'default' ({default_help}) or 'paper' ({paper_help}) "
-                             "(default: %(default)s)")
+                             f"'default' ({default_help}) or 'paper' ({paper_help})")
 
 
 def build_parser(commands: Collection[str] | None = None,
@@ -395,11 +394,10 @@ def build_parser(commands: Collection[str] | None = None,
                             "OUT/chosen.pt; waiting, delay and travel time per checkpoint in "
                             "curve.json")
         p.add_argument("--scenario", default="arterial5",
-                       help="scenario the checkpoints are evaluated on (default: %(default)s)")
+                       help="scenario the checkpoints are evaluated on")
         p.add_argument("--validation-seeds", type=int, nargs="+",
                        default=list(VALIDATION_SEEDS),
-                       help="SUMO seeds of the checkpoints' evaluation, never the held-out ones "
-                            "(default: %(default)s)")
+                       help="SUMO seeds of the checkpoints' evaluation, never the held-out ones")
         p.add_argument("--torch-threads", type=int, default=1,
                        help="torch intra-op threads (default: %(default)s; 1 beside SUMO "
                             "workers)")

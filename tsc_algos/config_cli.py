@@ -43,6 +43,21 @@ def field_docs(cls: type) -> dict[str, str]:
     return docs
 
 
+def refuse_removed(saved: Mapping, kept: Mapping, where: object) -> None:
+    """Refuse a checkpoint whose configuration ``saved`` holds a field this version removed at
+    another value than ``kept`` (the behaviour it keeps; a field absent from ``saved`` ran as
+    kept): resuming it here would train on with other behaviour."""
+    gone = {k: saved[k] for k, v in kept.items() if k in saved and saved[k] != v}
+    if gone:
+        raise ValueError(f"{where} was written with removed options {gone}; resume it with tsc "
+                         "at commit 1b72e47, or use another --out")
+
+
+def with_default(helptext: str | None) -> str:
+    """An option's help ending with its default, as every ``tsc`` option's does."""
+    return (helptext + " " if helptext else "") + "(default: %(default)s)"
+
+
 def _comma_list(text: str) -> tuple[str, ...]:
     return tuple(c for c in text.split(",") if c)
 
@@ -76,7 +91,7 @@ def add_config_options(parser: argparse.ArgumentParser, cls: type, *,
         default = getattr(defaults, f.name) if defaults is not None else _default(f)
         helptext = docs.get(f.name, "").replace("%", "%%")
         kwargs: dict = {"dest": f.name, "metavar": option.lstrip("-").replace("-", "_").upper(),
-                        "help": (helptext + " " if helptext else "") + "(default: %(default)s)"}
+                        "help": with_default(helptext)}
         hint = hints[f.name]
         if hint is bool:
             del kwargs["metavar"]

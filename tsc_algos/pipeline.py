@@ -248,13 +248,13 @@ START_CANDIDATES = ("current", "cycle-adaptation:coordinated")
 
 def choose_start(scenario: Scenario, candidates: tuple[str, ...], seeds: tuple[int, ...],
                  fitness: str, out: Path, workers: int = 2,
-                 say: Callable[[str], None] = lambda msg: None) -> str:
+                 say: Callable[[str], None] = lambda msg: None) -> tuple[str, SignalPlan]:
     """The candidate plan with the lowest mean fitness on ``seeds`` (the validation seeds:
-    never the held-out ones), each evaluated once and kept in ``out`` (``<k>.json`` and
-    ``<k>-validation.json``; a candidate a tool cannot make for this map is skipped, with a
-    message)."""
+    never the held-out ones), ``(name, plan)``; each is evaluated once and kept in ``out``
+    (``<k>.json`` and ``<k>-validation.json``; a candidate a tool cannot make for this map is
+    skipped, with a message)."""
     metric = _choice_metric(fitness)
-    scores = {}
+    scores, plans = {}, {}
     for k, name in enumerate(candidates):
         try:
             plan = fixed_time_plan(name, scenario)
@@ -264,12 +264,13 @@ def choose_start(scenario: Scenario, candidates: tuple[str, ...], seeds: tuple[i
         path = out / f"{k}.json"
         out.mkdir(parents=True, exist_ok=True)
         plan.save(path)
+        plans[name] = plan
         scores[name] = validate_plan(scenario, path, seeds, out / f"{k}-validation.json",
                                      workers)[metric]
     best = min(scores, key=lambda n: (scores[n], candidates.index(n)))
     say("  start: " + ", ".join(f"{n} {v:.2f}" for n, v in scores.items())
         + f" ({metric} on the validation seeds {list(seeds)}): {best}")
-    return best
+    return best, plans[best]
 
 
 def run_pipeline(scenario: str | Scenario, out_dir: str | Path,
@@ -290,11 +291,11 @@ def run_pipeline(scenario: str | Scenario, out_dir: str | Path,
     nes_cfg = NESConfig(method=cfg.method, offsets=cfg.offsets, budget=budget, seed=seed,
                         eval_seeds=tuple(eval_seeds), fitness=cfg.fitness)
     eta = _Eta(budget)
-    start_name = cfg.start
-    if start_name == "best":
-        start_name = choose_start(sc, START_CANDIDATES, cfg.validation_seeds, cfg.fitness,
-                                  out / "start", workers or 2, say)
-    start = fixed_time_plan(start_name, sc, name="start")
+    if cfg.start == "best":  # the tools run once: the chosen plan is the one evaluated
+        start_name, start = choose_start(sc, START_CANDIDATES, cfg.validation_seeds,
+                                         cfg.fitness, out / "start", workers or 2, say)
+    else:
+        start_name, start = cfg.start, fixed_time_plan(cfg.start, sc, name="start")
     if start_name != "current":
         say(f"  starting from {start_name} (cycles {sorted(set(start.cycles_s.values()))} s)")
     nes = run_nes(sc, out / "nes", nes_cfg, base_plan=start, base_name=start_name,

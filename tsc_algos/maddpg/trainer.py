@@ -33,6 +33,7 @@ from tensordict.nn import TensorDictModule
 from torchrl.envs.transforms import Compose
 from torchrl.objectives import SoftUpdate
 
+from tsc_algos.config_cli import refuse_removed
 from tsc_algos.data.dataset import OfflineDataset
 from tsc_algos.data.transforms import (
     BatchAugmentation,
@@ -429,14 +430,9 @@ class OfflineTrainer:
         # the paper preset has it (the defaults of that time); a removed field must hold the
         # behaviour this version keeps
         theirs = dict(ck["config"])
-        removed = {k: theirs.get(k, v) for k, v in REMOVED_FIELDS.items()}
         if "tv_states" not in theirs and "tv" in theirs.get("components", ()):
-            removed["tv_states"] = "cycle_start"  # before the field, tv read the cycle start
-        gone = sorted(k for k, v in removed.items() if v != REMOVED_FIELDS[k])
-        if gone:
-            raise ValueError(f"{self._ckpt()} was trained with removed options "
-                             f"{ {k: removed[k] for k in gone} }; resume it with tsc at commit "
-                             "1b72e47, or use another --out")
+            theirs["tv_states"] = "cycle_start"  # before the field, tv read the cycle start
+        refuse_removed(theirs, REMOVED_FIELDS, self._ckpt())
         paper = asdict(OFFLINE_PRESETS["paper"])
         free = ("iterations", "eval_every")
         theirs = {f.name: theirs.get(f.name, paper[f.name]) for f in fields(OfflineConfig)

@@ -27,6 +27,7 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
+from tsc_algos.config_cli import refuse_removed
 from tsc_algos.nes.evaluators import Evaluator
 from tsc_algos.nes.loss import NESLoss, PlanParameters, centered_ranks
 from tsc_algos.nes.perturbation import (
@@ -320,12 +321,9 @@ def checked_resume_config(path: Path, config: NESConfig, base_plan: SignalPlan,
         raise ValueError(f"{path} was written for another base plan; use a new --out or the "
                          "same --plan")
     saved = LEGACY_CONFIG | saved
-    removed = {k: saved.pop(k, v) for k, v in REMOVED_FIELDS.items()}
-    gone = sorted(k for k, v in removed.items() if v != REMOVED_FIELDS[k])
-    if gone:
-        raise ValueError(f"{path} was written with removed options "
-                         f"{ {k: removed[k] for k in gone} }; resume it with tsc at commit "
-                         "1b72e47, or use a new --out")
+    refuse_removed(saved, REMOVED_FIELDS, path)
+    for k in REMOVED_FIELDS:
+        saved.pop(k, None)
     ours = jsonable(asdict(config))
     saved.pop("budget", None)
     ours.pop("budget")  # a larger budget extends a run

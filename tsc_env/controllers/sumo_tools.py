@@ -42,16 +42,11 @@ from pathlib import Path
 
 from tsc_env.plan import Phase, SignalPlan
 from tsc_env.scenarios import Scenario, get_scenario
+from tsc_env.simulation import sumo_binary, sumo_home
 
 MODES = ("own", "unified", "coordinated")
 """``cycle-adaptation``'s forms: each light's own cycle, one unified cycle, and the unified plan
 with tlsCoordinator's offsets."""
-
-
-def _sumo_home() -> Path:
-    import sumo
-
-    return Path(sumo.SUMO_HOME)
 
 
 def _run(args: list[str], what: str) -> None:
@@ -67,7 +62,7 @@ def routed_demand(scenario: Scenario, out: Path, seed: int = 0) -> Path:
     seed ``seed``: the flows' random departures are drawn as a SUMO run of that seed would)."""
     files = scenario.files()
     routed = out / "routed.rou.xml"
-    _run([str(_sumo_home() / "bin" / "duarouter"), "-n", files.net_file,
+    _run([sumo_binary("duarouter"), "-n", files.net_file,
           "--route-files", ",".join(files.route_files), "-o", str(routed),
           "--begin", str(scenario.begin_s - scenario.warmup_s), "--end", str(scenario.end_s),
           "--seed", str(int(seed)), "--no-step-log", "--no-warnings", "--ignore-errors"],
@@ -108,10 +103,10 @@ def plan_from_tl_logics(base: SignalPlan, logics: dict[str, tuple[int, list[Phas
         greens = [phases[i].duration_s for i in p.green_indices]
         phases = [phases[k] if k in p.green_indices else ph for k, ph in enumerate(p.phases)]
         cycle = sum(ph.duration_s for ph in phases)
-        program = replace(p, phases=tuple(phases), offset_s=0,
-                          min_green_s=tuple(min(lo, g) for lo, g in zip(p.min_green_s, greens)),
-                          max_green_s=tuple(max(hi, g) for hi, g in zip(p.max_green_s, greens)))
-        programs.append(replace(program, offset_s=(offset - align_to_s) % cycle))
+        programs.append(replace(
+            p, phases=tuple(phases), offset_s=(offset - align_to_s) % cycle,
+            min_green_s=tuple(min(lo, g) for lo, g in zip(p.min_green_s, greens)),
+            max_green_s=tuple(max(hi, g) for hi, g in zip(p.max_green_s, greens))))
     return replace(base, programs=tuple(programs))
 
 
@@ -127,7 +122,7 @@ def run_tools(scenario: Scenario, mode: str, out: Path, seed: int = 0) -> list[P
     ``sumo -a`` loads them (the programs, then tlsCoordinator's offsets)."""
     if mode not in MODES:
         raise ValueError(f"cycle-adaptation mode {mode!r}; valid: {list(MODES)}")
-    tools = _sumo_home() / "tools"
+    tools = Path(sumo_home()) / "tools"  # SUMO_HOME exported too: the tools import sumolib
     out.mkdir(parents=True, exist_ok=True)
     routes = routed_demand(scenario, out, seed)
     net = scenario.files().net_file
@@ -154,7 +149,8 @@ def cycle_adaptation_plan(scenario: str | Scenario, mode: str = "own", seed: int
         files = run_tools(sc, mode, Path(tmp), seed)
         logics = read_tl_logics(files[0])
         for path in files[1:]:  # later files set the offsets
-            logics = {k: (read_tl_logics(path).get(k, (off,))[0], phases)
+            offsets = read_tl_logics(path)
+            logics = {k: (offsets[k][0] if k in offsets else off, phases)
                       for k, (off, phases) in logics.items()}
     plan = plan_from_tl_logics(base, logics, sc.begin_s)
     if mode != "own" and plan.shared_cycle_s is None:
