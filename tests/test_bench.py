@@ -30,9 +30,12 @@ def test_sumocfg_scenario_runs_in_the_env(user_model):
     env.close()
 
 
-def test_sumocfg_through_evaluate_and_bench(short_user_model, tmp_path, capsys):
+def test_sumocfg_through_evaluate_and_bench(user_model, short_user_model, tmp_path, capsys):
+    # evaluate gets the 600-s file cut to 300 s by the name's window key, bench the 300-s file:
+    # the same episode
+    windowed = f"{user_model}:end=300"
     user_model = short_user_model  # its first 300 s: the same checks, half the time
-    assert main(["evaluate", "--scenario", str(user_model), "--seeds", "0", "--json"]) == 0
+    assert main(["evaluate", "--scenario", windowed, "--seeds", "0", "--json"]) == 0
     ev = json.loads(capsys.readouterr().out)
     out = tmp_path / "bench"
     assert main(["bench", "--scenarios", str(user_model), "--controllers", "current", "random",

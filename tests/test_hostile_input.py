@@ -243,6 +243,33 @@ def test_hostile_sumocfg_is_refused_naming_the_field(model_dir):
     assert_all_refused(HOSTILE_CFGS, attempt, ValueError)
 
 
+HOSTILE_WINDOW_KEYS = {
+    "unknown key": ("stop=600", ["'stop=600'", "known key", "begin", "end", "warmup"]),
+    "no value": ("end", ["'end'", "key=value"]),
+    "key twice": ("end=300,end=400", ["'end'", "twice"]),
+    "not a number": ("end=soon", ["end='soon'", "not a number"]),
+    "fractional": ("end=300.5", ["end=300.5", "whole"]),
+    "negative": ("warmup=-60", ["warmup=-60", "[0, inf)"]),
+    "infinite": ("end=inf", ["end=inf", "whole"]),
+    "end before the warm-up ends": ("end=100,warmup=200", ["end_s=100", "begin_s=200"]),
+}
+
+
+def test_hostile_window_keys_are_refused_naming_the_key(model_dir):
+    path = model_dir / "window.sumocfg"
+    path.write_text(sumocfg())
+    assert_all_refused(HOSTILE_WINDOW_KEYS, lambda _, keys: get_scenario(f"{path}:{keys}"),
+                       ValueError)
+
+
+def test_window_keys_set_the_window(model_dir):
+    path = model_dir / "window.sumocfg"
+    path.write_text(sumocfg(begin="0", end="600"))
+    sc = get_scenario(f"{path}:begin=60:end=900,warmup=120")  # both separators
+    assert (sc.start_s, sc.begin_s, sc.end_s, sc.warmup_s) == (60, 180, 900, 120)
+    assert get_scenario(str(path)).end_s == 600  # without keys: the file's window
+
+
 @pytest.mark.parametrize("net, exc, needles", [
     ("missing.net.xml", FileNotFoundError, ["missing.net.xml"]),
     (".", FileNotFoundError, ["not a file"]),

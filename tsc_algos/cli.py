@@ -33,6 +33,9 @@ from tsc_env.seeds import HELDOUT_SEEDS, VALIDATION_SEEDS
 console = Console(stderr=True)
 
 
+SCENARIO_HELP = ("a name (tsc scenarios), grid:RxC[:key=value...], or a path to a .sumocfg, with "
+                 "an optional window: path.sumocfg:begin=0,end=3600,warmup=300")
+
 def progress_bar(disable: bool = False) -> Progress:
     """The commands' progress bar (description, bar, done/total, elapsed) on stderr."""
     return Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
@@ -320,7 +323,7 @@ def build_parser(commands: Collection[str] | None = None,
     p.set_defaults(func=cmd_scenarios)
 
     p = sub.add_parser("evaluate", help="evaluate a fixed-time plan on seeds")
-    p.add_argument("--scenario", default="arterial5")
+    p.add_argument("--scenario", default="arterial5", help=SCENARIO_HELP)
     p.add_argument("--plan", default="current",
                    help="'current', a plan JSON file or a time-of-day schedule JSON file")
     p.add_argument("--seeds", type=int, nargs="+", default=list(HELDOUT_SEEDS),
@@ -332,7 +335,7 @@ def build_parser(commands: Collection[str] | None = None,
 
     p = sub.add_parser("timespace", help="time-space diagram of a fixed-time plan along the "
                                          "arterial (signal bars, vehicle trajectories)")
-    p.add_argument("--scenario", default="arterial5")
+    p.add_argument("--scenario", default="arterial5", help=SCENARIO_HELP)
     p.add_argument("--plan", default="current",
                    help="'current', a plan JSON file, webster or webster:greenwave")
     p.add_argument("--seed", type=int, default=0, help="SUMO seed (default 0)")
@@ -352,7 +355,8 @@ def build_parser(commands: Collection[str] | None = None,
 
     p = sub.add_parser("bench", help="controllers/agents on scenarios x seeds -> tables, plot")
     p.add_argument("--scenarios", nargs="+", default=["arterial5"],
-                   help="names (tsc scenarios) or .sumocfg paths")
+                   help="names (tsc scenarios) or .sumocfg paths (path.sumocfg:end=3600 sets "
+                        "the window)")
     p.add_argument("--controllers", nargs="+", default=["current", "webster", "max-pressure",
                                                         "actuated", "random"],
                    help="current, webster[:greenwave], max-pressure, delay-based, actuated, "
@@ -411,7 +415,7 @@ def build_parser(commands: Collection[str] | None = None,
         from tsc_algos.maddpg.trainer import OfflineConfig
         from tsc_algos.pipeline import PRESETS, PipelineConfig
 
-        p.add_argument("--scenario", default="arterial5")
+        p.add_argument("--scenario", default="arterial5", help=SCENARIO_HELP)
         _add_preset_option(p, PRESETS, preset, "CMA-ES with offsets, then the shipped offline "
                            "recipe", "the paper's NES, then its MADDPG")
         add_config_options(p, PipelineConfig, defaults=PRESETS[preset], exclude=("offline",))
@@ -429,7 +433,7 @@ def build_parser(commands: Collection[str] | None = None,
     q.set_defaults(func=cmd_data_info)
     q = data_sub.add_parser("explore", help="episodes of a plan with per-cycle zero-sum noise "
                                             "(action diversity for the offline stage)")
-    q.add_argument("--scenario", default="arterial5")
+    q.add_argument("--scenario", default="arterial5", help=SCENARIO_HELP)
     q.add_argument("--plan", required=True, help="plan JSON the noise is added around")
     q.add_argument("--episodes", type=int, default=100)
     q.add_argument("--noise-s", type=float, default=2.0,
@@ -473,7 +477,7 @@ def _add_search_parser(sub, name: str, options: Collection[str], method: str, ou
     if name in options:
         from tsc_algos.nes.trainer import NESConfig
 
-        p.add_argument("--scenario", default="arterial5")
+        p.add_argument("--scenario", default="arterial5", help=SCENARIO_HELP)
         p.add_argument("--plan", default="current",
                        help="starting plan: 'current', a plan JSON file, webster or "
                             "webster:greenwave (Webster's plan from a calibration run of the "

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from tsc_env.scenarios.arterial5 import ARTERIAL5
 from tsc_env.scenarios.base import BundledScenario, Scenario, ScenarioFiles, cache_dir
-from tsc_env.scenarios.files import FileScenario, scenario_from_files
+from tsc_env.scenarios.files import FileScenario, is_sumocfg_name, scenario_from_files
 from tsc_env.scenarios.grid import GRID_PREFIX, GRID_SCENARIOS, GridScenario, grid_scenario
 from tsc_env.scenarios.resco import RESCO_SCENARIOS, RescoScenario
 
@@ -16,17 +16,18 @@ SCENARIOS: dict[str, Scenario] = {s.name: s for s in (ARTERIAL5, *RESCO_SCENARIO
 
 
 def get_scenario(name: str | Scenario) -> Scenario:
-    """A scenario by name, ``grid:RxC[:key=value...]``, a ``.sumocfg`` path, or the scenario."""
+    """A scenario by name, ``grid:RxC[:key=value...]``, a ``.sumocfg`` path (with optional window
+    keys, ``model.sumocfg:end=3600``), or the scenario."""
     if isinstance(name, Scenario):
         return name
     if name in SCENARIOS:
         return SCENARIOS[name]
     if str(name).startswith(GRID_PREFIX):
         return grid_scenario(str(name))
-    if str(name).endswith(".sumocfg"):
-        return FileScenario.from_sumocfg(name)
+    if is_sumocfg_name(str(name)):
+        return FileScenario.from_name(str(name))
     raise ValueError(f"unknown scenario {name!r}; known: {sorted(SCENARIOS)}, "
-                     "grid:RxC[:key=value...] or a path to a .sumocfg")
+                     "grid:RxC[:key=value...] or a path to a .sumocfg[:begin=..,end=..,warmup=..]")
 
 
 def list_scenarios() -> list[Scenario]:

@@ -4,6 +4,21 @@
 (``begin``/``end``) from a SUMO configuration; every argument can be overridden. The files are used
 as they are (nothing is copied or rebuilt).
 
+Wherever a scenario is named (the CLI's ``--scenario``, ``get_scenario``), the window can be set
+after the path, like a grid's keys: ``model.sumocfg:begin=0,end=3600,warmup=300`` (keys separated
+by ``,`` or ``:``, each at most once, whole seconds):
+
+========== =============================================================================
+key        meaning
+========== =============================================================================
+begin      the simulation's start, s (default: the file's ``<begin>``, else 0)
+end        the episode's end, s (default: the file's ``<end>``; required if it has none)
+warmup     seconds simulated under the net's own programs after ``begin`` before decisions
+           start; vehicles departing then are not counted (default 0)
+========== =============================================================================
+
+So ``end=3600`` replaces a file's ``<end value="260000"/>`` without editing the file.
+
 Hostile or broken inputs are refused with a ``ValueError`` (``FileNotFoundError`` for a missing
 file) that names the file and the field: a configuration that is not XML or not a SUMO
 configuration, a ``<begin>``/``<end>`` that is not a whole, finite, non-negative number of
@@ -16,6 +31,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import xml.etree.ElementTree as ET
 import xml.sax
 from dataclasses import dataclass
@@ -23,6 +39,52 @@ from pathlib import Path
 
 from tsc_env.plan import PlanError, SignalPlan
 from tsc_env.scenarios.base import Scenario, ScenarioFiles
+
+SUMOCFG_KEYS: dict[str, str] = {
+    "begin": "the simulation's start, s",
+    "end": "the episode's end, s",
+    "warmup": "seconds under the net's own programs before decisions start",
+}
+"""The window keys a ``.sumocfg`` name may carry (``model.sumocfg:begin=0,end=3600``)."""
+
+_SUMOCFG_FORMAT = ("path.sumocfg[:key=value[,key=value...]] with whole, non-negative seconds "
+                   "for the keys " + ", ".join(f"{k} ({v})" for k, v in SUMOCFG_KEYS.items()))
+_SUMOCFG_NAME = re.compile(r"(?P<path>.+?\.sumocfg)(?::(?P<options>.*))?", re.DOTALL)
+
+
+def is_sumocfg_name(name: str) -> bool:
+    """Whether ``name`` names a ``.sumocfg`` file, with or without window keys."""
+    return _SUMOCFG_NAME.fullmatch(str(name)) is not None
+
+
+def parse_sumocfg_name(name: str) -> tuple[str, dict[str, int]]:
+    """``path.sumocfg[:key=value,...]`` -> (the path, ``{key: seconds}``); a ValueError that
+    names the option and what is valid otherwise (as a grid name's keys)."""
+    m = _SUMOCFG_NAME.fullmatch(str(name))
+    if m is None:
+        raise ValueError(f"bad scenario name {name!r}: not a .sumocfg path; valid: "
+                         f"{_SUMOCFG_FORMAT}")
+    out: dict[str, int] = {}
+    options = m.group("options")
+    for opt in ([] if options is None else re.split(r"[,:]", options)):
+        key, eq, raw = opt.partition("=")
+        key = key.strip()
+        bad = f"bad scenario name {name!r}: "
+        if not eq or key not in SUMOCFG_KEYS:
+            raise ValueError(f"{bad}option {opt!r} is not key=value with a known key; valid: "
+                             f"{_SUMOCFG_FORMAT}")
+        if key in out:
+            raise ValueError(f"{bad}option {key!r} is given twice; valid: {_SUMOCFG_FORMAT}")
+        try:
+            value = float(raw)
+        except ValueError:
+            raise ValueError(f"{bad}{key}={raw!r} is not a number of seconds; valid: "
+                             f"{_SUMOCFG_FORMAT}") from None
+        if not (math.isfinite(value) and value.is_integer() and value >= 0):
+            raise ValueError(f"{bad}{key}={raw} is not a whole number of seconds in [0, inf) "
+                             f"(the env steps SUMO by 1 s); valid: {_SUMOCFG_FORMAT}")
+        out[key] = int(value)
+    return m.group("path"), out
 
 
 def _root_tag(path: str) -> str:
@@ -87,6 +149,13 @@ class FileScenario(Scenario):
             raise PlanError(f"scenario {self.name!r}: {err}") from None
 
     @classmethod
+    def from_name(cls, name: str) -> FileScenario:
+        """The scenario of ``path.sumocfg[:begin=..,end=..,warmup=..]`` (see the module)."""
+        path, window = parse_sumocfg_name(name)
+        return cls.from_sumocfg(path, begin_s=window.get("begin"), end_s=window.get("end"),
+                                warmup_s=window.get("warmup", 0))
+
+    @classmethod
     def from_sumocfg(cls, path: str | os.PathLike, *, name: str | None = None,
                      begin_s: int | None = None, end_s: int | None = None, warmup_s: int = 0,
                      env_id: str | None = None, description: str = "",
@@ -123,7 +192,8 @@ class FileScenario(Scenario):
         end = end_s if end_s is not None else (
             _seconds(value("end"), "end", path) if value("end") else None)
         if end is None:
-            raise ValueError(f"{path}: no <end> time; pass end_s")
+            raise ValueError(f"{path}: no <end> time; pass end_s (or name the scenario "
+                             f"{path}:end=SECONDS)")
         name = name or path.stem
         return cls(name=name, env_id=env_id or f"tsc/{name}-v0",
                    description=description or f"user model {path.name}",
