@@ -5,9 +5,11 @@ on the base install; algorithm commands import their modules when they run.
 
     tsc scenarios
     tsc evaluate --scenario arterial5 --plan current [--seeds 10000 10001 10002] [--json]
+    tsc evaluate --scenario arterial5 --plan current --seeds 10000 --video arterial5.gif
     tsc nes --scenario arterial5 --budget 600 --workers 2 --out runs/nes
     tsc bench --scenarios arterial5 cologne8 --controllers current webster actuated
     tsc bench --controllers current policy:runs/marl/policy.pt --faults outage:0.2 outage:0.5
+    tsc bench --controllers current webster --seeds 10000 --video runs/bench/videos
     tsc data info runs/nes/dataset
     tsc train-offline --dataset runs/nes/dataset --base-plan runs/nes/plan.json --out runs/marl
     tsc train-offline --preset paper --dataset runs/nes/dataset --base-plan runs/nes/plan.json
@@ -20,7 +22,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Collection, Mapping, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 from pathlib import Path
 
 from rich.console import Console
@@ -78,11 +80,37 @@ def _load_plan_or_schedule(spec: str, scenario):
     return _load_plan(spec, scenario)
 
 
+def _video_options(args: argparse.Namespace):
+    """The ``--video-*`` options as :class:`tsc_env.video.VideoOptions` (checked)."""
+    from tsc_env.video import VideoOptions
+
+    return VideoOptions(every_s=args.video_every_s, fps=args.video_fps,
+                        width_px=args.video_width_px, from_s=args.video_from_s,
+                        to_s=args.video_to_s)
+
+
+def _record_evaluate_video(args: argparse.Namespace, scenario, plan, options) -> dict:
+    """``tsc evaluate --video``: the first seed's episode, again, with rendering on, in a
+    worker process (the reported metrics are the evaluation's own)."""
+    from tsc_env.rollout import process_map
+    from tsc_env.video import record_plan
+
+    title = f"{scenario.name}  |  plan {args.plan}"
+    return process_map(record_plan, [(scenario, plan, args.seeds[0], args.video, options,
+                                      title)], workers=1)[0]
+
+
 def cmd_evaluate(args: argparse.Namespace) -> int:
     from tsc_env.evaluation import evaluate_plan, summarize
     from tsc_env.metrics import METRIC_NAMES
     from tsc_env.scenarios import get_scenario
 
+    video_options = None
+    if args.video is not None:  # refused before any episode runs
+        from tsc_env.video import check_video_path
+
+        check_video_path(args.video)
+        video_options = _video_options(args)
     scenario = get_scenario(args.scenario)
     plan = _load_plan_or_schedule(args.plan, scenario)
     with progress_bar(disable=args.json) as bar:
@@ -90,10 +118,17 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         runs = evaluate_plan(scenario, plan, args.seeds, workers=args.workers,
                              progress=lambda _: bar.advance(task))
     summary = summarize(runs)
+    video = None
+    if video_options is not None:
+        video = _record_evaluate_video(args, scenario, plan, video_options)
+        console.print(f"video: {video['path']} ({video['frames']} frames, seed {video['seed']})")
     if args.json:
-        print(json.dumps({"scenario": scenario.name, "plan": args.plan, "seeds": args.seeds,
-                          "runs": [{"seed": r.seed, **r.metrics.to_dict()} for r in runs],
-                          "summary": summary}, indent=2))
+        doc = {"scenario": scenario.name, "plan": args.plan, "seeds": args.seeds,
+               "runs": [{"seed": r.seed, **r.metrics.to_dict()} for r in runs],
+               "summary": summary}
+        if video is not None:
+            doc["video"] = {k: video[k] for k in ("path", "frames", "seed")}
+        print(json.dumps(doc, indent=2))
         return 0
     table = Table(title=f"{scenario.name}, plan {args.plan}, seeds {args.seeds}")
     table.add_column("metric")
@@ -164,9 +199,15 @@ def cmd_nes(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from tsc_env.bench import fault_specs, run_bench
+    from tsc_env.bench import fault_specs, record_bench_videos, run_bench
 
     specs = fault_specs(args.faults)  # a malformed spec stops here, before any episode
+    video_options = None
+    if args.video is not None:  # refused before any episode runs
+        from tsc_env.video import check_video_path
+
+        check_video_path(Path(args.video) / f"video.{args.video_format}", "--video-format")
+        video_options = _video_options(args)
     total = len(args.scenarios) * len(args.controllers) * len(args.seeds) * len(specs)
     with progress_bar() as bar:
         task = bar.add_task("bench episodes", total=total)
@@ -176,6 +217,18 @@ def cmd_bench(args: argparse.Namespace) -> int:
                             faults=specs, fault_fill=args.fault_fill)
     Console().print((Path(args.out) / "table.md").read_text())
     console.print(f"{len(summary['rows'])} rows; tables, JSON and plot in {args.out}")
+    if video_options is not None:
+        with progress_bar() as bar:
+            task = bar.add_task("bench videos",
+                                total=len(args.scenarios) * len(args.controllers))
+            rows = record_bench_videos(
+                args.scenarios, args.controllers, args.seeds[0], args.video,
+                args.video_format, video_options, workers=args.workers,
+                progress=lambda key: bar.update(task, advance=1, description=key))
+        for row in rows:
+            what = (f"{row['path']} ({row['frames']} frames)" if "path" in row
+                    else f"no video: {row['skipped']}")
+            console.print(f"video {row['scenario']} | {row['controller']}: {what}")
     return 0
 
 
@@ -305,6 +358,35 @@ def _add_preset_option(parser: argparse.ArgumentParser, presets: Mapping, preset
                              f"'default' ({default_help}) or 'paper' ({paper_help})")
 
 
+def _whole(minimum: int) -> Callable[[str], int]:
+    """An argparse type: a whole number >= ``minimum``."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = None
+        if value is None or value < minimum:
+            raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number >= {minimum}")
+        return value
+
+    return parse
+
+
+def _add_video_options(p: argparse.ArgumentParser) -> None:
+    """The options of the frames of ``--video`` (tsc_env.video.VideoOptions)."""
+    p.add_argument("--video-every-s", type=_whole(1), default=5, metavar="S",
+                   help="simulation seconds between frames")
+    p.add_argument("--video-fps", type=_whole(1), default=10, metavar="N",
+                   help="video frames a second (10 with 5-s frames: 50x the simulation's "
+                        "speed)")
+    p.add_argument("--video-width-px", type=_whole(160), default=1280, metavar="PX",
+                   help="frame width, pixels")
+    p.add_argument("--video-from-s", type=_whole(0), default=None, metavar="T",
+                   help="first simulation second shown (default: the first decision)")
+    p.add_argument("--video-to-s", type=_whole(0), default=None, metavar="T",
+                   help="last simulation second shown (default: the episode's end)")
+
+
 def build_parser(commands: Collection[str] | None = None,
                  preset: str = "default") -> argparse.ArgumentParser:
     """The ``tsc`` parser. The options of the algorithm commands are generated from their config
@@ -331,6 +413,11 @@ def build_parser(commands: Collection[str] | None = None,
                         "report on)")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.add_argument("--video", default=None, metavar="PATH",
+                   help="also render the first seed's episode (run once more, in a worker) to "
+                        "PATH: .gif (Pillow), .mp4 (imageio-ffmpeg or moviepy: the video "
+                        "extra) or .png (one still, the first frame of the window)")
+    _add_video_options(p)
     p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser("timespace", help="time-space diagram of a fixed-time plan along the "
@@ -377,6 +464,14 @@ def build_parser(commands: Collection[str] | None = None,
     p.add_argument("--fault-fill", choices=["zeros", "last"], default="zeros",
                    help="what a missing observation holds")
     p.add_argument("--out", default="runs/bench")
+    p.add_argument("--video", default=None, metavar="DIR",
+                   help="after the episodes, render one more per scenario and controller (the "
+                        "first seed) to DIR/<scenario>--<controller>.gif (or --video-format); "
+                        "the tables are unchanged")
+    p.add_argument("--video-format", choices=["gif", "mp4"], default="gif",
+                   help="the videos' file type (mp4: imageio-ffmpeg or moviepy, the video "
+                        "extra)")
+    _add_video_options(p)
     p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("train-offline", help="offline MADDPG from a dataset (no simulator; "

@@ -78,6 +78,14 @@ Arguments of :class:`CycleSignalEnv`:
 ``backend``       ``"auto"`` (default): libsumo for the first live env in the process, traci
                   for the others (a :class:`~tsc_env.simulation.BackendFallbackWarning`, once
                   per env); ``"libsumo"`` (one live env per process) or ``"traci"``
+``render_mode``   ``None`` (default: nothing drawn, nothing more read from SUMO);
+                  ``"rgb_array"``: frames drawn headless (:mod:`tsc_env.render`) every
+                  ``render_every_s`` seconds, ``render()`` returns the frame of the current
+                  time and ``env.frames`` the last step's; ``"human"``: sumo-gui on
+                  ``$DISPLAY``, through traci (refused at construction without a display)
+``render_every_s`` seconds between frames (default 5): frames at ``first_decision_s + k *
+                  render_every_s``; ``render_width_px`` (default 1280) and
+                  ``render_color_by`` (``"speed"``, default, or ``"waiting"``) shape them
 ================= ===========================================================================
 
 ``observation``, ``faults``, ``fault_fill`` and ``missing_flag`` make up ``env.sensors`` (a
@@ -101,6 +109,16 @@ trace observations during an outage are filled like the cycle's observations.
 Outage timing: random outages are drawn per cycle (decision ``k``: the observation at reset is
 ``k = 0``, the one after step ``k`` is ``k``); a cycle's random state also covers the trace
 samples taken during it. Scheduled windows are checked at each observation's simulation time.
+
+Rendering (docs/render.md). With ``render_mode="rgb_array"`` the env draws a frame at every
+second ``first_decision_s + k * render_every_s`` it simulates (the warm-up has none): after SUMO
+simulated up to that second, before any program installed at it, so the heads show SUMO's
+reported state (that of the second just simulated). ``reset`` draws the frame of the first
+decision; a step draws those in ``(t, t + T]`` (the last step's run to ``end`` included).
+``env.frames`` / ``env.frame_times_s`` are the last ``reset``'s or step's, ``render()`` the frame
+of the env's current time (drawn then if the grid misses it), and ``env.on_frame``, when set,
+is called ``on_frame(time_s, frame)`` with every frame as it is drawn (a video writer). Frames
+only read SUMO: every number the env returns is the same, bit for bit, with or without them.
 
 Who does what: the env runs SUMO and measures the truth, each agent's
 :class:`~tsc_env.observations.Reading` (its lanes, its last greens, the time fraction); it asks
@@ -138,6 +156,19 @@ from tsc_env.observations import (
     make_observation,
 )
 from tsc_env.plan import IntersectionProgram, PlanError, SignalPlan
+from tsc_env.render import (
+    DEFAULT_RENDER_EVERY_S,
+    DEFAULT_WIDTH_PX,
+    GuiSimulationConfig,
+    NetRenderer,
+    check_color_by,
+    check_display,
+    check_render_every_s,
+    check_render_mode,
+    check_width_px,
+    net_renderer,
+    signal_status,
+)
 from tsc_env.rewards import RewardFn, co2_cycle_reward, cycle_reward, needs_co2, resolve_reward
 from tsc_env.scenarios import Scenario, get_scenario
 from tsc_env.sensors import FAULT_FILLS as FAULT_FILLS  # also importable from here
@@ -193,7 +224,10 @@ class CycleSignalEnv(ParallelEnv):
     :attr:`sensors` (:class:`~tsc_env.sensors.Sensors`); the env measures the truth and runs SUMO.
     """
 
-    metadata = {"name": "tsc_cycle_signal_v0", "render_modes": [], "is_parallelizable": True}
+    metadata = {"name": "tsc_cycle_signal_v0", "render_modes": ["human", "rgb_array"],
+                "render_fps": 10, "is_parallelizable": True}
+    """``render_fps``: a video of the default 5-s frames at 10 frames a second plays 50x the
+    simulation's speed (a 150-s cycle in 3 s)."""
 
     def __init__(
         self,
@@ -217,10 +251,15 @@ class CycleSignalEnv(ParallelEnv):
         fault_fill: str = "zeros",
         missing_flag: bool | None = None,
         render_mode: str | None = None,
+        render_every_s: int = DEFAULT_RENDER_EVERY_S,
+        render_width_px: int = DEFAULT_WIDTH_PX,
+        render_color_by: str = "speed",
     ):
         # Each step refuses its own bad arguments, in this order (cheap checks before any file).
-        fault_model = self._check_arguments(render_mode, faults, fault_fill, missing_flag, cycle,
-                                            cycle_s, delta_s, infos, backend)
+        fault_model = self._check_arguments(faults, fault_fill, missing_flag, cycle, cycle_s,
+                                            delta_s, infos, backend)
+        self._check_render(render_mode, render_every_s, render_width_px, render_color_by,
+                           backend)
         self._resolve_plan(scenario, plan, cycle, cycle_s, decision_s)
         self._resolve_timing(delta_s, warmup_s)
         self._resolve_outputs(reward, observation, fault_model, fault_fill, missing_flag,
@@ -229,9 +268,17 @@ class CycleSignalEnv(ParallelEnv):
             raise ValueError(f"emissions={emissions!r}; expected True (SUMO's emissions device on "
                              "every vehicle: the emission metrics) or False (NaN emission "
                              "metrics, ~20% faster SUMO runs, the same traffic)")
-        self.backend = backend
+        self.backend = "traci" if render_mode == "human" else backend
         self.emissions = emissions
-        self.render_mode = None
+        self.render_mode = render_mode
+        self.render_every_s = int(render_every_s)
+        self.render_width_px = int(render_width_px)
+        self.render_color_by = render_color_by
+        self.render_title = self.scenario.name
+        """Written in each frame's header (``rgb_array``); a video recorder names the
+        controller here."""
+        self.on_frame: Callable[[int, np.ndarray], None] | None = None
+        """Called ``on_frame(time_s, frame)`` with every frame as it is drawn (``rgb_array``)."""
         self._build_agent_specs()
         self._build_spaces()
         self._index_lanes()
@@ -240,14 +287,12 @@ class CycleSignalEnv(ParallelEnv):
 
     # -- construction steps (called once, in this order, by __init__) -------------------------
     @staticmethod
-    def _check_arguments(render_mode: str | None, faults: FaultModel | str | None,
+    def _check_arguments(faults: FaultModel | str | None,
                          fault_fill: str, missing_flag: bool | None, cycle: str,
                          cycle_s: int | None, delta_s: int, infos: str,
                          backend: str) -> FaultModel | None:
         """Refuse bad plain arguments before any file is read; return the fault model (a spec
         string is parsed here, so a malformed one is refused this early too)."""
-        if render_mode is not None:
-            raise ValueError(f"render_mode={render_mode!r}; this env renders nothing (None)")
         fault_model = resolve_faults(faults)
         check_fill(fault_fill)
         check_missing_flag(missing_flag)
@@ -267,6 +312,22 @@ class CycleSignalEnv(ParallelEnv):
                              "step), 'full' (also 'trace' and, after the last step, 'episode')")
         check_backend(backend)
         return fault_model
+
+    @staticmethod
+    def _check_render(render_mode: object, render_every_s: object, render_width_px: object,
+                      render_color_by: object, backend: str) -> None:
+        """Refuse bad render arguments, and human mode without a display (or with libsumo,
+        which has no GUI), before any file is read."""
+        check_render_mode(render_mode)
+        check_render_every_s(render_every_s)
+        check_width_px(render_width_px)
+        check_color_by(render_color_by)
+        if render_mode == "human":
+            if backend == "libsumo":
+                raise ValueError("backend='libsumo' with render_mode='human': sumo-gui runs "
+                                 "through traci (libsumo has no GUI); valid: backend='auto' or "
+                                 "'traci'")
+            check_display()
 
     def _resolve_plan(self, scenario: str | Scenario, plan: SignalPlan | str | os.PathLike | None,
                       cycle: str, cycle_s: int | None, decision_s: int | None) -> None:
@@ -396,6 +457,10 @@ class CycleSignalEnv(ParallelEnv):
         self._last_traces: dict[str, dict[str, np.ndarray]] | None = None
         self.backend_used: str | None = None  # the current (or last) run's backend
         self._warned_fallback = False
+        self._renderer: NetRenderer | None = None  # rgb_array: made at the first reset
+        self._frames: list[np.ndarray] = []
+        self._frame_times: list[int] = []
+        self._current_frame: tuple[int, np.ndarray] | None = None
 
     # -- PettingZoo API ----------------------------------------------------------------------
     # plain lookups: a functools.cache on a method would hold every env alive (measured by
@@ -417,9 +482,10 @@ class CycleSignalEnv(ParallelEnv):
             align_to_s=self.scenario.begin_s)
 
     def sumo_config(self, seed: int) -> SimulationConfig:
-        """The SUMO run an episode with this seed uses; plain ``sumo`` with it is the reference."""
+        """The SUMO run an episode with this seed uses; plain ``sumo`` with it is the reference
+        (``render_mode="human"``: the same run in sumo-gui)."""
         sc = self.scenario
-        return SimulationConfig(
+        cfg = SimulationConfig(
             net_file=self.files.net_file, route_files=self.files.route_files,
             additional_files=(*self.files.additional_files, str(self._base_add)),
             begin_s=sc.begin_s - self.warmup_s, end_s=sc.end_s, seed=int(seed),
@@ -427,6 +493,7 @@ class CycleSignalEnv(ParallelEnv):
             statistics_file=str(self._workdir / "statistics.xml"),
             time_to_teleport_s=sc.time_to_teleport_s, extra_args=sc.sumo_args,
             backend=self.backend, emissions=self.emissions)
+        return GuiSimulationConfig.of(cfg) if self.render_mode == "human" else cfg
 
     def _start_config(self, seed: int) -> SimulationConfig:
         """:meth:`sumo_config` with the backend this run uses (``"auto"`` resolved now: traci
@@ -460,6 +527,7 @@ class CycleSignalEnv(ParallelEnv):
                             (LANE_QUEUE,))
         sim.step(self.first_decision_s)
         self._time = sim.time_s
+        self._frames, self._frame_times, self._current_frame = [], [], None
         self._last_greens = {p.tls_id: np.asarray(p.greens_s, np.float32) for p in self.base_plan}
         self._last_cycle = {p.tls_id: float(p.cycle_s) for p in self.base_plan}
         # each intersection's running program and one of its cycle starts (the base plan runs
@@ -472,6 +540,8 @@ class CycleSignalEnv(ParallelEnv):
         self._last_traces = None
         self.agents = list(self.possible_agents)
         self._done = False
+        if self.render_mode == "rgb_array":
+            self._capture(self._time)
         observed = self._observe_all(self._read_lanes())
         obs = {a: o for a, (o, _) in observed.items()}
         infos = {a: {"greens": self._last_greens[a].copy(), "cycle_s": self._info_cycle(a),
@@ -506,6 +576,7 @@ class CycleSignalEnv(ParallelEnv):
                                "a new one")
         programs = self._validate(actions)
         sim, t0, C, d = self._sim, self._time, self.decision_s, self.delta_s
+        self._frames, self._frame_times = [], []
         # every action waits for its intersection's next cycle start (a newer one replaces it)
         for a, prog in programs.items():
             self._pending[a] = (self._next_cycle_start(a, t0), prog)
@@ -541,6 +612,8 @@ class CycleSignalEnv(ParallelEnv):
         truncated = self._time + C > self.scenario.end_s
         if truncated:
             self._finish_episode()
+        elif self.render_mode == "rgb_array":
+            self._capture_current()
 
         lanes = self._read_lanes() if not truncated else self._final_lanes
         obs, rewards, infos = {}, {}, {}
@@ -576,9 +649,50 @@ class CycleSignalEnv(ParallelEnv):
             self.agents = []
         return obs, rewards, terminations, truncations, infos
 
+    def render(self) -> np.ndarray | None:
+        """``render_mode="rgb_array"``: the frame of the env's current time (after ``reset``:
+        the first decision; after a step: its end, or ``end`` after the last), [H, W, 3]
+        uint8; the step's frames are :attr:`frames`. ``"human"``: ``None`` (sumo-gui shows the
+        run live). ``None`` mode: ``None``, with a warning (PettingZoo's convention)."""
+        if self.render_mode is None:
+            warnings.warn("render() called with render_mode=None; pass render_mode='rgb_array' "
+                          "or 'human' to the constructor", UserWarning, stacklevel=2)
+            return None
+        if self.render_mode == "human":
+            return None
+        if self._current_frame is None:
+            raise RuntimeError("render() called before reset(); call reset() first")
+        return self._current_frame[1]
+
+    @property
+    def frames(self) -> list[np.ndarray]:
+        """The frames of the last ``reset`` (one, at the first decision) or step (every
+        ``render_every_s`` grid second in ``(t, t + T]``; the last step's run to ``end``
+        included), oldest first; ``[]`` unless ``render_mode="rgb_array"``."""
+        return list(self._frames)
+
+    @property
+    def frame_times_s(self) -> list[int]:
+        """The simulation second of each of :attr:`frames`."""
+        return list(self._frame_times)
+
+    @property
+    def simulation(self) -> Simulation | None:
+        """The live SUMO run (``None`` between episodes), for tools that read SUMO directly
+        (or, in human mode, drive sumo-gui's view: ``env.simulation.conn.gui``); anything that
+        changes SUMO's state through it voids the env's guarantees."""
+        return self._sim
+
+    @property
+    def renderer(self) -> NetRenderer | None:
+        """The frames' :class:`~tsc_env.render.NetRenderer` (its ``view`` is the world -> pixel
+        transform); made at the first ``reset`` with ``render_mode="rgb_array"``."""
+        return self._renderer
+
     def close(self) -> None:
         """End the SUMO run and remove the env's work folder (a later ``reset`` makes a new one)."""
         self._close_sim()
+        self._frames, self._frame_times = [], []
         self._done = True
         self.agents = []
         if self._workdir is not None:
@@ -597,7 +711,8 @@ class CycleSignalEnv(ParallelEnv):
         state = self.__dict__.copy()
         state.update(_sim=None, _workdir=None, _done=True, agents=[], seed_used=None,
                      _metrics=None, _last_traces=None, backend_used=None,
-                     _warned_fallback=False)
+                     _warned_fallback=False, _renderer=None, _frames=[], _frame_times=[],
+                     _current_frame=None, on_frame=None)
         return state
 
     def __setstate__(self, state: dict) -> None:
@@ -693,9 +808,12 @@ class CycleSignalEnv(ParallelEnv):
         cycle start on the way; with ``out``, add each second's halted vehicles per edge."""
         sim = self._sim
         now = sim.time_s
+        rendering = self.render_mode == "rgb_array"
         while now < until:
             self._switch_due(now, segments)
             nxt = min([s for s, _ in self._pending.values() if now < s < until] + [until])
+            if rendering:  # stop at each frame second too (the same seconds, simulated alike)
+                nxt = min(nxt, self._next_frame_s(now))
             if out is None:
                 sim.step(nxt)
             elif co2_out is not None:
@@ -703,6 +821,8 @@ class CycleSignalEnv(ParallelEnv):
             else:
                 sim.accumulate_edge_halting(nxt - now, self._edges, out)
             now = nxt
+            if rendering and (now - self.first_decision_s) % self.render_every_s == 0:
+                self._capture(now)
 
     def _validate(self, actions: Mapping[str, Any]) -> dict[str, IntersectionProgram]:
         """Check every action first, then build the projected programs; nothing is applied."""
@@ -783,10 +903,43 @@ class CycleSignalEnv(ParallelEnv):
             "reward_global": (-glob).astype(np.float32),
         }
 
+    def _next_frame_s(self, now: int) -> int:
+        """The first frame second after ``now``: ``first_decision_s + k render_every_s``."""
+        r = self.render_every_s
+        return now + r - (now - self.first_decision_s) % r
+
+    def _capture(self, time_s: int) -> None:
+        """Draw the frame of ``time_s`` (now) into :attr:`frames`, and hand it to
+        :attr:`on_frame`."""
+        if self._renderer is None:
+            self._renderer = net_renderer(self.files.net_file, tuple(self.possible_agents),
+                                          self.render_width_px, self.render_color_by)
+        statuses = [signal_status(a, *self._running[a], time_s) for a in self.possible_agents]
+        frame = self._renderer.frame(self._sim.conn, time_s, statuses, self.render_title)
+        self._frames.append(frame)
+        self._frame_times.append(time_s)
+        self._current_frame = (time_s, frame)
+        if self.on_frame is not None:
+            self.on_frame(time_s, frame)
+
+    def _capture_current(self) -> None:
+        """Make sure :meth:`render` has the frame of now (the grid may miss a step's end); such
+        a frame is not one of :attr:`frames` (they keep the grid's even spacing)."""
+        now = self._sim.time_s
+        if self._current_frame is None or self._current_frame[0] != now:
+            frames, times, hook = self._frames, self._frame_times, self.on_frame
+            self._frames, self._frame_times, self.on_frame = [], [], None
+            try:
+                self._capture(now)
+            finally:
+                self._frames, self._frame_times, self.on_frame = frames, times, hook
+
     def _finish_episode(self) -> None:
         """Run the remaining seconds to ``end`` under the last plan, close, read the metrics."""
         sim = self._sim
         self._run_to(self.scenario.end_s, {}, None)
+        if self.render_mode == "rgb_array":
+            self._capture_current()
         self._final_lanes = self._read_lanes()
         cfg = sim.config
         self._close_sim()

@@ -38,6 +38,14 @@ the next SUMO seed from :attr:`np_random`, so a sequence of episodes is reproduc
 first seed. Before any seeded reset, ``reset()`` uses the PettingZoo env's own sequence (its
 ``seed=`` constructor argument). The same seed and actions give identical results.
 
+Rendering (docs/render.md): ``render_mode="rgb_array"`` or ``"human"`` (and ``render_every_s``,
+``render_width_px``, ``render_color_by``) pass to the PettingZoo env; :meth:`render` returns its
+frame of the current time ([H, W, 3] uint8; ``None`` in human mode, where sumo-gui shows the run),
+and :attr:`frames` the last step's frames, one every ``render_every_s`` seconds of the cycle.
+``gymnasium.wrappers.RecordVideo`` (moviepy) takes one frame per step, i.e. per cycle, at
+``metadata["render_fps"]`` = 2 (a cycle every half second); for every frame of every cycle
+record with ``tsc evaluate --video`` or :attr:`frames`.
+
 Bad actions (wrong shape, NaN/inf, not numeric) are refused by the PettingZoo env with a
 ``ValueError`` naming the agent and the expected shape and range, before anything is simulated.
 """
@@ -71,7 +79,9 @@ class SingleIntersectionEnv(gymnasium.Env):
     The wrapped PettingZoo env is :attr:`parallel_env`; its only agent is :attr:`agent`.
     """
 
-    metadata = {"name": "tsc_single_intersection_v0", "render_modes": []}
+    metadata = {"name": "tsc_single_intersection_v0", "render_modes": ["human", "rgb_array"],
+                "render_fps": 2}
+    """``render_fps``: what ``RecordVideo`` plays its one frame per step (cycle) at."""
 
     def __init__(self, scenario: str | Scenario, *, render_mode: str | None = None,
                  infos: str = "full", **kwargs: Any):
@@ -87,7 +97,7 @@ class SingleIntersectionEnv(gymnasium.Env):
         self.parallel_env = inner
         self.agent: str = inner.possible_agents[0]
         self.scenario = inner.scenario
-        self.render_mode = None
+        self.render_mode = inner.render_mode
         self.observation_space = inner.observation_space(self.agent)
         self.action_space = inner.action_space(self.agent)
 
@@ -105,6 +115,16 @@ class SingleIntersectionEnv(gymnasium.Env):
         obs, rewards, terms, truncs, infos = self.parallel_env.step({self.agent: action})
         a = self.agent
         return obs[a], float(rewards[a]), bool(terms[a]), bool(truncs[a]), infos[a]
+
+    def render(self):
+        """The PettingZoo env's :meth:`~tsc_env.env.CycleSignalEnv.render`: the frame of the
+        current time (``"rgb_array"``, [H, W, 3] uint8), ``None`` in ``"human"`` mode."""
+        return self.parallel_env.render()
+
+    @property
+    def frames(self):
+        """The last ``reset``'s or step's frames (``"rgb_array"``; see :mod:`tsc_env.render`)."""
+        return self.parallel_env.frames
 
     def close(self) -> None:
         """Close the PettingZoo env (and its SUMO run); safe to call more than once."""

@@ -155,11 +155,12 @@ def run_controller(scenario: str | Scenario, controller: str | Controller, seed:
         env.close()
 
 
-def run_plan(scenario: str | Scenario, plan: SignalPlan | PlanSchedule | None, seed: int,
-             **env_kwargs) -> EpisodeResult:
-    """One episode with ``plan`` (default: the scenario's current plan) as a constant action,
-    or with a time-of-day :class:`~tsc_env.plan.schedule.PlanSchedule` as a fixed-time
-    controller (:class:`~tsc_env.controllers.policies.ScheduledPlanPolicy`, own cycles)."""
+def plan_env(scenario: str | Scenario, plan: SignalPlan | PlanSchedule | None,
+             **env_kwargs) -> tuple[CycleSignalEnv, Policy]:
+    """The env and the policy of a fixed-time plan (default: the scenario's current plan) as a
+    constant action, or of a time-of-day :class:`~tsc_env.plan.schedule.PlanSchedule` as a
+    fixed-time controller (:class:`~tsc_env.controllers.policies.ScheduledPlanPolicy`, own
+    cycles)."""
     if isinstance(plan, PlanSchedule):
         fixed = schedule_env_kwargs(plan)
         clash = sorted(set(fixed) & set(env_kwargs))
@@ -167,10 +168,15 @@ def run_plan(scenario: str | Scenario, plan: SignalPlan | PlanSchedule | None, s
             raise ValueError(f"a schedule sets the env arguments {clash} itself; got "
                              f"{ {k: env_kwargs[k] for k in clash} }")
         env = CycleSignalEnv(scenario, **fixed, **env_kwargs)
-        policy = ScheduledPlanPolicy(plan, env)
-    else:
-        env = CycleSignalEnv(scenario, plan=plan, **env_kwargs)
-        policy = FixedTimePolicy(env.base_plan)
+        return env, ScheduledPlanPolicy(plan, env)
+    env = CycleSignalEnv(scenario, plan=plan, **env_kwargs)
+    return env, FixedTimePolicy(env.base_plan)
+
+
+def run_plan(scenario: str | Scenario, plan: SignalPlan | PlanSchedule | None, seed: int,
+             **env_kwargs) -> EpisodeResult:
+    """One episode with ``plan`` (see :func:`plan_env`)."""
+    env, policy = plan_env(scenario, plan, **env_kwargs)
     try:
         return run_episode(env, policy, seed)
     finally:

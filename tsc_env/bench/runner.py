@@ -16,11 +16,18 @@ fill=zeros``), so episodes with faults never mix with those without (whose keys 
 ``missing_fraction`` (agent-decisions whose observation was missing). Fixed-time controllers do
 not read observations, so faults leave them unchanged, by design; they still run. Controllers that
 SUMO runs outside the env (``actuated``) cannot take camera faults and are refused with them.
+
+Videos (``tsc bench --video DIR``, :func:`record_bench_videos`): after the episodes, one more
+episode per (scenario, controller) on the first seed, with rendering on, written to
+``DIR/<scenario>--<controller>.gif`` (or ``.mp4``), each in its own worker. They are extra
+episodes: the tables come from the bench's own, unchanged. Controllers that SUMO runs outside the
+env (``actuated``) have no frames and are skipped, said in the result.
 """
 
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -30,6 +37,7 @@ from tsc_env.faults import FaultModel, parse_faults
 from tsc_env.rollout import WorkerPool, run_controller
 from tsc_env.scenarios import Scenario, get_scenario
 from tsc_env.util import atomic_write_text
+from tsc_env.video import VideoOptions, mp4_writer, record_controller
 
 
 def run_bench_episode(scenario: str | Scenario, controller: str, seed: int,
@@ -122,3 +130,61 @@ def run_bench(scenarios: Sequence[str | Scenario], controllers: Sequence[str],
                  on_result=lambda i, metrics: record(todo[i], metrics))
     return write_tables(done, scenarios, controllers, seeds, out, faults=specs,
                         fault_fill=fault_fill)
+
+
+VIDEO_FORMATS = ("gif", "mp4")
+"""``tsc bench --video-format``: the videos' file type."""
+
+
+def video_name(scenario_name: str, controller: str, fmt: str) -> str:
+    """The file name of a bench video: ``<scenario>--<controller>.<fmt>``, each part with the
+    characters a file name should not hold (``:``, ``/``, spaces) replaced by ``_``."""
+    def slug(text: str) -> str:
+        return re.sub(r"[^A-Za-z0-9._-]+", "_", text).strip("_.") or "_"
+
+    return f"{slug(scenario_name)}--{slug(controller)}.{fmt}"
+
+
+def record_bench_videos(scenarios: Sequence[str | Scenario], controllers: Sequence[str],
+                        seed: int, out_dir: str | Path, fmt: str = "gif",
+                        options: VideoOptions | None = None, workers: int | None = None,
+                        progress: Callable[[str], None] | None = None) -> list[dict]:
+    """One video per (scenario, controller) of the episode on ``seed`` (see the module
+    docstring), into ``out_dir``; one dict per pair: ``scenario``, ``controller`` and ``path``,
+    ``frames`` (or ``skipped``: why there is no video)."""
+    if fmt not in VIDEO_FORMATS:
+        raise ValueError(f"video format {fmt!r}; valid: {VIDEO_FORMATS}")
+    options = VideoOptions() if options is None else options
+    out = Path(out_dir)
+    if fmt == "mp4" and mp4_writer() is None:
+        raise ModuleNotFoundError("video format 'mp4' needs imageio-ffmpeg or moviepy, neither "
+                                  "is installed; pip install 'tsc-rl[video]' (or "
+                                  "imageio-ffmpeg), or use gif")
+    resolved = {(s if isinstance(s, str) else s.name): get_scenario(s) for s in scenarios}
+    rows, tasks = [], []
+    for sc_name, sc in resolved.items():
+        for c in controllers:
+            ctrl = get_controller(c)
+            row = {"scenario": sc_name, "controller": c}
+            rows.append(row)
+            if ctrl.outside_env is not None:
+                row["skipped"] = ("SUMO runs this controller outside the env: no frames (watch it "
+                                  "in sumo-gui)")
+                if progress:
+                    progress(f"{sc_name}|{c}")
+                continue
+            plan_json = ctrl.plan(sc).to_json() if ctrl.plan is not None else None
+            path = out / video_name(sc.name, c, fmt)
+            tasks.append((len(rows) - 1, (sc, c, int(seed), str(path), options, plan_json)))
+
+    def done(i: int, result: dict) -> None:
+        row = rows[tasks[i][0]]
+        row.update(path=result["path"], frames=result["frames"])
+        if progress:
+            progress(f"{row['scenario']}|{row['controller']}")
+
+    if tasks:
+        out.mkdir(parents=True, exist_ok=True)
+        with WorkerPool(workers, fresh_worker_per_task=True) as pool:
+            pool.map(record_controller, [t for _, t in tasks], on_result=done)
+    return rows
