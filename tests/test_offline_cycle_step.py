@@ -172,3 +172,25 @@ def test_exploration_runs_each_episode_on_its_own_cycle(arterial5, tmp_path):
     assert episode_cycle_plan(plan, 0.0, 5, 3) is plan
     with pytest.raises(ValueError, match="cycle_shift_s"):
         explore(str(tmp_path / "y"), sc, plan, episodes=1, cycle_shift_s=-2.0)
+
+
+def test_cycle_step_only_around_plans_with_one_cycle_and_no_offsets(arterial5):
+    """The recipe's cycle step is kept around a plan whose intersections share one cycle and
+    start it together; around offsets (timed for that cycle) or own cycles it is 0, said so."""
+    from tsc_algos.maddpg.trainer import OfflineConfig
+
+    plain = arterial5.current_plan()
+    assert plain.shared_cycle_s == 150 and not any(plain.offsets_s.values())
+    cfg, note = OfflineConfig().for_plan(plain)
+    assert cfg.cycle_step_s == 8.0 and note is None
+    coordinated = plain.with_offsets({"J2": 40, "J4": 75})
+    cfg, note = OfflineConfig().for_plan(coordinated)
+    assert cfg.cycle_step_s == 0.0
+    assert "coordinated by offsets ({'J2': 40, 'J4': 75} s on its 150-s cycle)" in note
+    assert "cycle_step_s 8 -> 0" in note
+    assert cfg == OfflineConfig(cycle_step_s=0.0)  # nothing else changes
+    j1 = plain["J1"].greens_s
+    own = plain.with_greens({"J1": [j1[0] + 10, *j1[1:]]})  # J1's cycle 160 s, the others 150
+    assert own.shared_cycle_s is None
+    cfg, note = OfflineConfig().for_plan(own)
+    assert cfg.cycle_step_s == 0.0 and "runs its own cycle per intersection" in note

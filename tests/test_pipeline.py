@@ -82,11 +82,18 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
              for c in OfflineDataset.open(out / "explore").chunk_ids()]
     assert [i["shift_s"] for i in infos] == [8.0, 8.0]
     assert [i["cycle_shift_s"] for i in infos] == [10.0, 10.0]
-    # the shipped controller runs the shared cycle it learned (whole seconds, within 8 s)
-    nes_cycle = SignalPlan.load(out / "nes" / "plan.json").shared_cycle_s
+    # around a plan coordinated by offsets the controller keeps its cycle (no learned step);
+    # around one without, it runs the shared cycle it learned (whole seconds, within 8 s)
+    stage1 = SignalPlan.load(out / "nes" / "plan.json")
+    nes_cycle, coordinated = stage1.shared_cycle_s, any(stage1.offsets_s.values())
     chosen_cycle = load_policy(out / "marl" / "chosen.pt").base_plan.shared_cycle_s
-    assert abs(chosen_cycle - nes_cycle) <= 8
-    assert f"runs a {chosen_cycle} s shared cycle (the stage-1 plan's: {nes_cycle} s" in report
+    if coordinated:
+        assert chosen_cycle == nes_cycle
+        assert "shared cycle (the stage-1 plan's" not in report
+        assert "step up to" not in report
+    else:
+        assert abs(chosen_cycle - nes_cycle) <= 8
+        assert f"runs a {chosen_cycle} s shared cycle (the stage-1 plan's: {nes_cycle} s" in report
     curve = json.loads((out / "marl" / "curve.json").read_text())
     assert [r["iteration"] for r in curve] == [2, 4]
     assert all(r["waiting_time_s"] > 0 for r in curve)  # evaluated in separate processes
@@ -123,12 +130,14 @@ def test_pipeline_end_to_end(short_user_model, tmp_path, capsys):
     nes_plan = SignalPlan.load(out / "nes" / "plan.json")
     policy = load_policy(out / "marl" / "chosen.pt")
     assert policy.base_plan == nes_plan  # offline MADDPG is bounded around the NES plan
-    # with the pipeline's defaults: the exact projection, delta 20 s
-    assert policy.actors.projection == "exact" and policy.actors.delta_s == 20.0
-    assert ("delta 20 s (exact projection, critic on deviation, 2 critic(s) per agent, "
-            "shared-cycle step up to 8 s, TD3's target smoothing 3 s, an actor update every 2 "
+    # with the pipeline's defaults: the exact projection, delta 10 s
+    assert policy.actors.projection == "exact" and policy.actors.delta_s == 10.0
+    step = "" if coordinated else "shared-cycle step up to 8 s, "
+    assert ("delta 10 s (exact projection, critic on deviation, 2 critic(s) per agent, "
+            f"{step}TD3's target smoothing 3 s, an actor update every 2 "
             "updates, time discount, gamma 0.8)"
             in report)
+    assert policy.actors.cycle_step_s == (0.0 if coordinated else 8.0)
     # the fixed plan the chosen controller amounts to, over the training data's states
     transitions, _ = OfflineDataset.open(out / "data").load()
     fixed = SignalPlan.load(out / "marl" / "mean_plan.json")

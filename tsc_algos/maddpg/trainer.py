@@ -80,7 +80,7 @@ class OfflineConfig:
 
     components: tuple[str, ...] = ("bounded", "ba", "src")
     """the paper's components used: a comma-separated subset of bounded,ba,src,tv"""
-    delta_s: float = 20.0
+    delta_s: float = 10.0
     """bound of the action around the base plan, seconds per green"""
     bounded_projection: str = field(default="exact", metadata={"choices": PROJECTIONS})
     """bounded actor: 'exact' (zero-sum within the green bounds), 'centered' (the paper
@@ -94,7 +94,8 @@ class OfflineConfig:
     policy_delay: int = 2
     """critic updates per actor and target update (TD3's delay)"""
     cycle_step_s: float = 8.0
-    """bound of a learned change of the shared cycle, seconds (0 on own-cycle plans)"""
+    """bound of a learned change of the shared cycle, seconds (0 on own-cycle plans and on
+    plans with offsets)"""
     lr_plan_step: float = 0.003
     """Adam learning rate of the cycle step (tanh units)"""
     discount: str = field(default="time", metadata={"choices": DISCOUNTS})
@@ -154,13 +155,21 @@ class OfflineConfig:
         return component in self.components
 
     def for_plan(self, plan: SignalPlan) -> tuple[OfflineConfig, str | None]:
-        """The settings for ``plan`` as base plan, and what changed: around a plan whose
-        intersections run their own cycles there is no shared cycle to step, so
-        ``cycle_step_s`` is 0 (a message says so; ``None``: nothing changed)."""
+        """The settings for ``plan`` as base plan, and what changed (a message says so;
+        ``None``: nothing changed). ``cycle_step_s`` is 0 around a plan whose intersections run
+        their own cycles (there is no shared cycle to step) and around a plan coordinated by
+        offsets: its offsets are timed for its cycle, and a learned cycle moves every
+        intersection off them (measured on arterial5: docs/offline.md, "The recipe and why")."""
         if self.cycle_step_s > 0 and plan.shared_cycle_s is None:
             return (replace(self, cycle_step_s=0.0),
                     f"the base plan runs its own cycle per intersection ({plan.cycles_s}): no "
                     f"shared-cycle step (cycle_step_s {self.cycle_step_s:g} -> 0)")
+        offsets = {k: v for k, v in plan.offsets_s.items() if v}
+        if self.cycle_step_s > 0 and offsets:
+            return (replace(self, cycle_step_s=0.0),
+                    f"the base plan is coordinated by offsets ({offsets} s on its "
+                    f"{plan.shared_cycle_s}-s cycle): no shared-cycle step (cycle_step_s "
+                    f"{self.cycle_step_s:g} -> 0)")
         return self, None
 
 
