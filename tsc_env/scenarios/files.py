@@ -47,8 +47,8 @@ SUMOCFG_KEYS: dict[str, str] = {
 }
 """The window keys a ``.sumocfg`` name may carry (``model.sumocfg:begin=0,end=3600``)."""
 
-_SUMOCFG_FORMAT = ("path.sumocfg[:key=value[,key=value...]] with whole, non-negative seconds "
-                   "for the keys " + ", ".join(f"{k} ({v})" for k, v in SUMOCFG_KEYS.items()))
+_SUMOCFG_FORMAT = ("path.sumocfg[:key=value,...] with keys " + ", ".join(SUMOCFG_KEYS)
+                   + " in whole seconds >= 0")
 _SUMOCFG_NAME = re.compile(r"(?P<path>.+?\.sumocfg)(?::(?P<options>.*))?", re.DOTALL)
 
 
@@ -69,7 +69,7 @@ def parse_sumocfg_name(name: str) -> tuple[str, dict[str, int]]:
     for opt in ([] if options is None else re.split(r"[,:]", options)):
         key, eq, raw = opt.partition("=")
         key = key.strip()
-        bad = f"bad scenario name {name!r}: "
+        bad = f"bad window option of {Path(m.group('path')).name}: "
         if not eq or key not in SUMOCFG_KEYS:
             raise ValueError(f"{bad}option {opt!r} is not key=value with a known key; valid: "
                              f"{_SUMOCFG_FORMAT}")
