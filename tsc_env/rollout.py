@@ -211,10 +211,13 @@ class WorkerPool:
 
     ``fresh_worker_per_task=True`` gives every task a new worker process (up to ``workers`` at a
     time, each a one-process pool of its own, so a dead one is retried like any). Measured: a
-    libsumo run that follows a run of *another* scenario in the same process does not always
-    reproduce the same seed's run in a fresh process (cologne1 after arterial5: 27.205 s mean
-    waiting against 27.240 s), so runs that mix scenarios in one pool (``tsc bench``) use it;
-    runs of one scenario (NES, evaluation) keep their workers.
+    libsumo run on cologne1 that follows any earlier run in the same process (of another map or
+    of cologne1 itself) does not always reproduce the same seed's run in a fresh process
+    (cologne1 after arterial5: 27.205 s mean waiting against 27.240 s; the other bundled maps
+    are unaffected: docs/robustness.md, ``benchmarks/libsumo_history.py``), so runs that mix
+    scenarios in one pool (``tsc bench``) use it; runs of one scenario (NES, evaluation) keep
+    their workers for speed, so on cologne1 their queries can differ from a fresh process's in
+    the last digits.
     """
 
     def __init__(self, workers: int | None = None, *, max_retries: int = 3,
