@@ -66,7 +66,7 @@ def routed_demand(scenario: Scenario, out: Path, seed: int = 0) -> Path:
           "--route-files", ",".join(files.route_files), "-o", str(routed),
           "--begin", str(scenario.begin_s - scenario.warmup_s), "--end", str(scenario.end_s),
           "--seed", str(int(seed)), "--no-step-log", "--no-warnings", "--ignore-errors"],
-         "duarouter")
+         f"duarouter on {scenario.name}")
     return routed
 
 
@@ -130,12 +130,14 @@ def run_tools(scenario: Scenario, mode: str, out: Path, seed: int = 0) -> list[P
     _run([sys.executable, str(tools / "tlsCycleAdaptation.py"), "-n", net, "-r", str(routes),
           "-b", str(scenario.begin_s), "-y", str(yellow_s(scenario.current_plan())),
           "-o", str(adapted)]
-         + (["--unified-cycle"] if mode != "own" else []), "tlsCycleAdaptation.py")
+         + (["--unified-cycle"] if mode != "own" else []),
+         f"tlsCycleAdaptation.py on {scenario.name} ({Path(net).name})")
     if mode != "coordinated":
         return [adapted]
     coordinated = out / "coordinated.add.xml"  # the offsets only: <tlLogic id offset/>
     _run([sys.executable, str(tools / "tlsCoordinator.py"), "-n", net, "-r", str(routes),
-          "-a", str(adapted), "-o", str(coordinated)], "tlsCoordinator.py")
+          "-a", str(adapted), "-o", str(coordinated)],
+         f"tlsCoordinator.py on {scenario.name} ({Path(net).name})")
     return [adapted, coordinated]
 
 
