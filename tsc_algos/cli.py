@@ -80,10 +80,15 @@ def _load_plan_or_schedule(spec: str, scenario):
     return _load_plan(spec, scenario)
 
 
-def _video_options(args: argparse.Namespace):
-    """The ``--video-*`` options as :class:`tsc_env.video.VideoOptions` (checked)."""
-    from tsc_env.video import VideoOptions
+def _video_options(args: argparse.Namespace, path: str | Path, name: str):
+    """``None`` without ``--video``; else the ``--video-*`` options as
+    :class:`tsc_env.video.VideoOptions`, with ``path`` (what will be written) and the options
+    checked, so a bad one is refused before any episode runs."""
+    if args.video is None:
+        return None
+    from tsc_env.video import VideoOptions, check_video_path
 
+    check_video_path(path, name)
     return VideoOptions(every_s=args.video_every_s, fps=args.video_fps,
                         width_px=args.video_width_px, from_s=args.video_from_s,
                         to_s=args.video_to_s)
@@ -105,12 +110,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from tsc_env.metrics import METRIC_NAMES
     from tsc_env.scenarios import get_scenario
 
-    video_options = None
-    if args.video is not None:  # refused before any episode runs
-        from tsc_env.video import check_video_path
-
-        check_video_path(args.video)
-        video_options = _video_options(args)
+    video_options = _video_options(args, args.video, "--video")
     scenario = get_scenario(args.scenario)
     plan = _load_plan_or_schedule(args.plan, scenario)
     with progress_bar(disable=args.json) as bar:
@@ -202,12 +202,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from tsc_env.bench import fault_specs, record_bench_videos, run_bench
 
     specs = fault_specs(args.faults)  # a malformed spec stops here, before any episode
-    video_options = None
-    if args.video is not None:  # refused before any episode runs
-        from tsc_env.video import check_video_path
-
-        check_video_path(Path(args.video) / f"video.{args.video_format}", "--video-format")
-        video_options = _video_options(args)
+    video_options = _video_options(args, Path(args.video or ".") / f"video.{args.video_format}",
+                                   "--video-format")
     total = len(args.scenarios) * len(args.controllers) * len(args.seeds) * len(specs)
     with progress_bar() as bar:
         task = bar.add_task("bench episodes", total=total)
@@ -374,13 +370,16 @@ def _whole(minimum: int) -> Callable[[str], int]:
 
 def _add_video_options(p: argparse.ArgumentParser) -> None:
     """The options of the frames of ``--video`` (tsc_env.video.VideoOptions)."""
-    p.add_argument("--video-every-s", type=_whole(1), default=5, metavar="S",
-                   help="simulation seconds between frames")
-    p.add_argument("--video-fps", type=_whole(1), default=10, metavar="N",
+    from tsc_env.render import WIDTH_RANGE_PX
+    from tsc_env.video import VideoOptions
+
+    p.add_argument("--video-every-s", type=_whole(1), default=VideoOptions.every_s,
+                   metavar="S", help="simulation seconds between frames")
+    p.add_argument("--video-fps", type=_whole(1), default=VideoOptions.fps, metavar="N",
                    help="video frames a second (10 with 5-s frames: 50x the simulation's "
                         "speed)")
-    p.add_argument("--video-width-px", type=_whole(160), default=1280, metavar="PX",
-                   help="frame width, pixels")
+    p.add_argument("--video-width-px", type=_whole(WIDTH_RANGE_PX[0]),
+                   default=VideoOptions.width_px, metavar="PX", help="frame width, pixels")
     p.add_argument("--video-from-s", type=_whole(0), default=None, metavar="T",
                    help="first simulation second shown (default: the first decision)")
     p.add_argument("--video-to-s", type=_whole(0), default=None, metavar="T",
@@ -468,7 +467,9 @@ def build_parser(commands: Collection[str] | None = None,
                    help="after the episodes, render one more per scenario and controller (the "
                         "first seed) to DIR/<scenario>--<controller>.gif (or --video-format); "
                         "the tables are unchanged")
-    p.add_argument("--video-format", choices=["gif", "mp4"], default="gif",
+    from tsc_env.bench.runner import VIDEO_FORMATS
+
+    p.add_argument("--video-format", choices=VIDEO_FORMATS, default="gif",
                    help="the videos' file type (mp4: imageio-ffmpeg or moviepy, the video "
                         "extra)")
     _add_video_options(p)

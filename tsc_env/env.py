@@ -908,17 +908,22 @@ class CycleSignalEnv(ParallelEnv):
         r = self.render_every_s
         return now + r - (now - self.first_decision_s) % r
 
-    def _capture(self, time_s: int) -> None:
-        """Draw the frame of ``time_s`` (now) into :attr:`frames`, and hand it to
-        :attr:`on_frame`."""
+    def _draw(self, time_s: int) -> np.ndarray:
+        """The frame of ``time_s`` (now); it becomes what :meth:`render` returns."""
         if self._renderer is None:
             self._renderer = net_renderer(self.files.net_file, tuple(self.possible_agents),
                                           self.render_width_px, self.render_color_by)
         statuses = [signal_status(a, *self._running[a], time_s) for a in self.possible_agents]
         frame = self._renderer.frame(self._sim.conn, time_s, statuses, self.render_title)
+        self._current_frame = (time_s, frame)
+        return frame
+
+    def _capture(self, time_s: int) -> None:
+        """Draw the frame of ``time_s`` (now) into :attr:`frames`, and hand it to
+        :attr:`on_frame`."""
+        frame = self._draw(time_s)
         self._frames.append(frame)
         self._frame_times.append(time_s)
-        self._current_frame = (time_s, frame)
         if self.on_frame is not None:
             self.on_frame(time_s, frame)
 
@@ -927,12 +932,7 @@ class CycleSignalEnv(ParallelEnv):
         a frame is not one of :attr:`frames` (they keep the grid's even spacing)."""
         now = self._sim.time_s
         if self._current_frame is None or self._current_frame[0] != now:
-            frames, times, hook = self._frames, self._frame_times, self.on_frame
-            self._frames, self._frame_times, self.on_frame = [], [], None
-            try:
-                self._capture(now)
-            finally:
-                self._frames, self._frame_times, self.on_frame = frames, times, hook
+            self._draw(now)
 
     def _finish_episode(self) -> None:
         """Run the remaining seconds to ``end`` under the last plan, close, read the metrics."""

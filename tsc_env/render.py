@@ -37,7 +37,7 @@ from PIL import Image, ImageDraw, ImageFont
 
 from tsc_env.network import read_net
 from tsc_env.plan import IntersectionProgram
-from tsc_env.simulation import SimulationConfig, sumo_binary
+from tsc_env.simulation import SimulationConfig, fast_getter, sumo_binary
 
 RENDER_MODES = ("rgb_array", "human")
 """``render_mode=``: ``"rgb_array"`` (headless frames, :class:`NetRenderer`), ``"human"``
@@ -158,8 +158,8 @@ class ViewTransform:
 
     def to_pixel(self, x_m: float, y_m: float) -> tuple[float, float]:
         """``(col, row)`` of a point, as floats (Pillow's drawing coordinates)."""
-        return (self.left_px + (x_m - self.x_min_m) * self.px_per_m,
-                self.top_px + (self.y_max_m - y_m) * self.px_per_m)
+        col, row = world_to_pixel(self, np.array([[x_m, y_m]]))[0]
+        return float(col), float(row)
 
     def pixel(self, x_m: float, y_m: float) -> tuple[int, int]:
         """``(row, col)``: the index of the pixel a point is drawn on (``frame[row, col]``)."""
@@ -175,12 +175,18 @@ def world_to_pixel(view: ViewTransform, xy_m: np.ndarray) -> np.ndarray:
                      view.top_px + (view.y_max_m - xy[:, 1]) * view.px_per_m], axis=1)
 
 
+def codec_size_px(size_px: int) -> int:
+    """``size_px`` rounded up to a multiple of 16 (what video codecs take), for a frame's width
+    or height."""
+    return -(-int(size_px) // 16) * 16
+
+
 def fit_view(bbox_m: tuple[tuple[float, float], tuple[float, float]], width_px: int,
              ) -> tuple[ViewTransform, int]:
     """The transform that fits ``bbox_m`` ((x_min, y_min), (x_max, y_max)) into a frame of
     ``width_px`` (rounded up to a multiple of 16), below the header; and the map's height."""
     (x0, y0), (x1, y1) = bbox_m
-    width = -(-width_px // 16) * 16
+    width = codec_size_px(width_px)
     span_x, span_y = max(x1 - x0, 1.0), max(y1 - y0, 1.0)
     scale = (width - 2 * _MARGIN_PX) / span_x
     map_h = int(np.ceil(span_y * scale)) + 2 * _MARGIN_PX
@@ -278,30 +284,23 @@ def signal_status(tls_id: str, cycle_start_s: int, program: IntersectionProgram,
     return SignalStatus(tls_id, green, len(greens), int(pos) + 1, int(program.cycle_s))
 
 
-def _fast_getter(conn, domain: str, name: str):
-    """``conn.<domain>.<name>``; with libsumo the SWIG function it wraps (the same C++ call
-    without libsumo's Python wrapper), where that module has it."""
-    raw = getattr(getattr(conn, "_libsumo", None), f"{domain}_{name}", None)
-    return raw if callable(raw) else getattr(getattr(conn, domain), name)
-
-
 def read_vehicles(conn, color_by: str = "speed") -> VehicleSnapshot:
     """Every vehicle's position, heading, length and speed (or waiting) now, from a libsumo or
     traci connection; reads only, SUMO's state is unchanged."""
     ids = tuple(conn.vehicle.getIDList())
     n = len(ids)
-    pos = _fast_getter(conn, "vehicle", "getPosition")
+    pos = fast_getter(conn, "vehicle", "getPosition")
     xy = np.array([pos(v) for v in ids], np.float64).reshape(n, 2)
-    angle = np.fromiter(map(_fast_getter(conn, "vehicle", "getAngle"), ids), np.float64, n)
-    length = np.fromiter(map(_fast_getter(conn, "vehicle", "getLength"), ids), np.float64, n)
+    angle = np.fromiter(map(fast_getter(conn, "vehicle", "getAngle"), ids), np.float64, n)
+    length = np.fromiter(map(fast_getter(conn, "vehicle", "getLength"), ids), np.float64, n)
     name = "getSpeed" if color_by == "speed" else "getWaitingTime"
-    value = np.fromiter(map(_fast_getter(conn, "vehicle", name), ids), np.float64, n)
+    value = np.fromiter(map(fast_getter(conn, "vehicle", name), ids), np.float64, n)
     return VehicleSnapshot(ids, xy, angle, length, value)
 
 
 def read_signal_states(conn, tls_ids: Sequence[str]) -> dict[str, str]:
     """Each signal's state string now (``trafficlight.getRedYellowGreenState``)."""
-    get = _fast_getter(conn, "trafficlight", "getRedYellowGreenState")
+    get = fast_getter(conn, "trafficlight", "getRedYellowGreenState")
     return {t: get(t) for t in tls_ids}
 
 
@@ -332,13 +331,13 @@ class NetRenderer:
             raise ValueError(f"signals {unknown} are not in the net {self.net_file}")
         self.panel_ids = self.tls_ids if panel_ids is None else tuple(panel_ids)
         self.view, map_h = fit_view(geo.bbox_m, check_width_px(width_px, "width_px"))
-        self.width_px = -(-width_px // 16) * 16
+        self.width_px = codec_size_px(width_px)
         self._font = _font(13)
         self._masks: dict[str, tuple[Image.Image, float]] = {}
         self._panel_cols = max(1, self.width_px // 230)
         rows = -(-len(self.panel_ids) // self._panel_cols)
         self._map_bottom_px = _HEADER_PX + map_h
-        self.height_px = -(-(self._map_bottom_px + rows * _ROW_PX + 6) // 16) * 16
+        self.height_px = codec_size_px(self._map_bottom_px + rows * _ROW_PX + 6)
         lane_px = min(geo.lane_widths_m.values(), default=3.2) * self.view.px_per_m
         self.head_half_px = int(min(6, max(1, round(lane_px / 2))))
         """Half the side of a head's square, pixels (the head is ``2 h + 1`` pixels wide)."""

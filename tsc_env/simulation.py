@@ -437,10 +437,10 @@ class Simulation:
 
         Direct getters: cheaper than keeping a lane subscription computed every second when the
         lanes are only needed at sampling instants (with libsumo, SWIG's own functions:
-        :func:`_getter`).
+        :func:`fast_getter`).
         """
         conn = self.conn
-        get = [_getter(conn, "lane", name) for name in LANE_GETTERS]
+        get = [fast_getter(conn, "lane", name) for name in LANE_GETTERS]
         try:
             cols = [np.fromiter(map(g, lane_ids), np.float64, len(lane_ids)) for g in get]
         except Exception as exc:
@@ -464,7 +464,7 @@ LANE_GETTERS = ("getLastStepHaltingNumber", "getLastStepVehicleNumber", "getLast
 """The lane getters of :meth:`Simulation.read_lanes`, in the order of its columns."""
 
 
-def _getter(conn, domain: str, name: str):
+def fast_getter(conn, domain: str, name: str):
     """``conn.<domain>.<name>``; with libsumo the SWIG function it wraps,
     ``libsumo._libsumo.<domain>_<name>`` (the same C++ call without the Python-level wrapper:
     0.35 against 1 us a call, measured on the project's VM), where that module has it."""
@@ -474,7 +474,7 @@ def _getter(conn, domain: str, name: str):
 
 def _edge_getter(conn, variable: int):
     """The per-edge getter of subscription variable ``variable`` (:data:`EDGE_GETTERS`)."""
-    return _getter(conn, "edge", EDGE_GETTERS[variable])
+    return fast_getter(conn, "edge", EDGE_GETTERS[variable])
 
 
 def _logic_function(conn) -> Callable:

@@ -52,6 +52,17 @@ def mp4_writer() -> str | None:
     return next((m for m in MP4_PACKAGES if importlib.util.find_spec(m) is not None), None)
 
 
+def require_mp4_writer(what: str) -> str:
+    """The installed MP4 writer (:func:`mp4_writer`), or ``ModuleNotFoundError`` saying that
+    ``what`` needs one and which package to install."""
+    writer = mp4_writer()
+    if writer is None:
+        raise ModuleNotFoundError(f"{what}: writing .mp4 needs imageio-ffmpeg or moviepy, "
+                                  "neither is installed; pip install 'tsc-rl[video]' (or "
+                                  "imageio-ffmpeg), or write a .gif")
+    return writer
+
+
 def check_video_path(path: str | os.PathLike, name: str = "--video") -> Path:
     """``path`` as a ``Path`` if its suffix is one of :data:`VIDEO_SUFFIXES` and, for
     ``.mp4``, an MP4 writer is installed; else ``ValueError`` (suffix) or
@@ -61,10 +72,8 @@ def check_video_path(path: str | os.PathLike, name: str = "--video") -> Path:
     if suffix not in VIDEO_SUFFIXES:
         raise ValueError(f"{name}={os.fspath(path)!r}; expected a file ending in .gif (Pillow), "
                          ".mp4 (imageio-ffmpeg or moviepy) or .png (one still frame)")
-    if suffix == ".mp4" and mp4_writer() is None:
-        raise ModuleNotFoundError(f"{name}={os.fspath(path)!r}: writing .mp4 needs imageio-ffmpeg "
-                                  "or moviepy, neither is installed; pip install "
-                                  "'tsc-rl[video]' (or imageio-ffmpeg), or write a .gif")
+    if suffix == ".mp4":
+        require_mp4_writer(f"{name}={os.fspath(path)!r}")
     return p
 
 
@@ -119,6 +128,7 @@ class VideoWriter:
                  from_s: int | None = None, to_s: int | None = None):
         self.path = check_video_path(path, "path")
         self.suffix = self.path.suffix.lower()
+        self._mp4_writer = mp4_writer() if self.suffix == ".mp4" else None
         self.fps, self.from_s, self.to_s = int(fps), from_s, to_s
         self.n_frames = 0
         self._tmp = self.path.with_name(f".{self.path.stem}.tmp{self.suffix}")
@@ -130,7 +140,8 @@ class VideoWriter:
 
     @property
     def full(self) -> bool:
-        """No later frame would be written (a still has its frame, or ``to_s`` passed)."""
+        """No later frame would be written: a still has its frame (frames after ``to_s`` are
+        skipped by :meth:`add`; :func:`record_episode` stops the episode there)."""
         return self.suffix == ".png" and self.n_frames > 0
 
     def add(self, time_s: int, frame: np.ndarray) -> None:
@@ -143,7 +154,7 @@ class VideoWriter:
             self._gif.append(Image.fromarray(frame))
         elif self.suffix == ".gif":
             self._gif.append(self._quantize(Image.fromarray(frame)))
-        elif mp4_writer() == "imageio_ffmpeg":
+        elif self._mp4_writer == "imageio_ffmpeg":
             self._send_mp4(frame)
         else:
             self._frames.append(frame)

@@ -37,7 +37,7 @@ from tsc_env.faults import FaultModel, parse_faults
 from tsc_env.rollout import WorkerPool, run_controller
 from tsc_env.scenarios import Scenario, get_scenario
 from tsc_env.util import atomic_write_text
-from tsc_env.video import VideoOptions, mp4_writer, record_controller
+from tsc_env.video import VideoOptions, record_controller, require_mp4_writer
 
 
 def run_bench_episode(scenario: str | Scenario, controller: str, seed: int,
@@ -156,10 +156,8 @@ def record_bench_videos(scenarios: Sequence[str | Scenario], controllers: Sequen
         raise ValueError(f"video format {fmt!r}; valid: {VIDEO_FORMATS}")
     options = VideoOptions() if options is None else options
     out = Path(out_dir)
-    if fmt == "mp4" and mp4_writer() is None:
-        raise ModuleNotFoundError("video format 'mp4' needs imageio-ffmpeg or moviepy, neither "
-                                  "is installed; pip install 'tsc-rl[video]' (or "
-                                  "imageio-ffmpeg), or use gif")
+    if fmt == "mp4":
+        require_mp4_writer("video format 'mp4'")
     resolved = {(s if isinstance(s, str) else s.name): get_scenario(s) for s in scenarios}
     rows, tasks = [], []
     for sc_name, sc in resolved.items():

@@ -14,7 +14,7 @@ import hashlib
 import os
 import subprocess
 import tempfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -159,3 +159,24 @@ def build_net(source_dir: Path, name: str, inputs: Mapping[str, str],
         raise RuntimeError(f"netconvert failed for scenario {name!r}:\n{proc.stderr.strip()}")
     os.replace(tmp, target)
     return target
+
+
+def parse_key_values(options: Iterable[str], values: Mapping[str, Callable[[str, str], object]],
+                     bad: Callable[[str], ValueError]) -> dict:
+    """``key=value`` options of a scenario name (``grid:RxC:key=value``,
+    ``model.sumocfg:key=value``) -> ``{key: value}``: each key one of ``values`` and given once,
+    each value ``values[key](key, raw)`` (which raises ``ValueError`` saying what is wrong with
+    it); anything else raises ``bad(what)``."""
+    out: dict = {}
+    for opt in options:
+        key, eq, raw = opt.partition("=")
+        key = key.strip()
+        if not eq or key not in values:
+            raise bad(f"option {opt!r} is not key=value with a known key")
+        if key in out:
+            raise bad(f"option {key!r} is given twice")
+        try:
+            out[key] = values[key](key, raw)
+        except ValueError as err:
+            raise bad(str(err)) from None
+    return out

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from tsc_env.plan import PlanError, SignalPlan
-from tsc_env.scenarios.base import Scenario, ScenarioFiles
+from tsc_env.scenarios.base import Scenario, ScenarioFiles, parse_key_values
 
 SUMOCFG_KEYS: dict[str, str] = {
     "begin": "the simulation's start, s",
@@ -57,6 +57,18 @@ def is_sumocfg_name(name: str) -> bool:
     return _SUMOCFG_NAME.fullmatch(str(name)) is not None
 
 
+def _whole_seconds(key: str, raw: str) -> int:
+    """A window key's value: whole, finite seconds >= 0, else ``ValueError`` naming it."""
+    try:
+        value = float(raw)
+    except ValueError:
+        raise ValueError(f"{key}={raw!r} is not a number of seconds") from None
+    if not (math.isfinite(value) and value.is_integer() and value >= 0):
+        raise ValueError(f"{key}={raw} is not a whole number of seconds in [0, inf) (the env "
+                         "steps SUMO by 1 s)")
+    return int(value)
+
+
 def parse_sumocfg_name(name: str) -> tuple[str, dict[str, int]]:
     """``path.sumocfg[:key=value,...]`` -> (the path, ``{key: seconds}``); a ValueError that
     names the option and what is valid otherwise (as a grid name's keys)."""
@@ -64,26 +76,12 @@ def parse_sumocfg_name(name: str) -> tuple[str, dict[str, int]]:
     if m is None:
         raise ValueError(f"bad scenario name {name!r}: not a .sumocfg path; valid: "
                          f"{_SUMOCFG_FORMAT}")
-    out: dict[str, int] = {}
     options = m.group("options")
-    for opt in ([] if options is None else re.split(r"[,:]", options)):
-        key, eq, raw = opt.partition("=")
-        key = key.strip()
-        bad = f"bad window option of {Path(m.group('path')).name}: "
-        if not eq or key not in SUMOCFG_KEYS:
-            raise ValueError(f"{bad}option {opt!r} is not key=value with a known key; valid: "
-                             f"{_SUMOCFG_FORMAT}")
-        if key in out:
-            raise ValueError(f"{bad}option {key!r} is given twice; valid: {_SUMOCFG_FORMAT}")
-        try:
-            value = float(raw)
-        except ValueError:
-            raise ValueError(f"{bad}{key}={raw!r} is not a number of seconds; valid: "
-                             f"{_SUMOCFG_FORMAT}") from None
-        if not (math.isfinite(value) and value.is_integer() and value >= 0):
-            raise ValueError(f"{bad}{key}={raw} is not a whole number of seconds in [0, inf) "
-                             f"(the env steps SUMO by 1 s); valid: {_SUMOCFG_FORMAT}")
-        out[key] = int(value)
+    out = parse_key_values(
+        [] if options is None else re.split(r"[,:]", options),
+        dict.fromkeys(SUMOCFG_KEYS, _whole_seconds),
+        lambda what: ValueError(f"bad window option of {Path(m.group('path')).name}: {what}; "
+                                f"valid: {_SUMOCFG_FORMAT}"))
     return m.group("path"), out
 
 

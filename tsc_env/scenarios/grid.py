@@ -45,7 +45,13 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from tsc_env.scenarios.base import Scenario, ScenarioFiles, cache_dir, sumo_version
+from tsc_env.scenarios.base import (
+    Scenario,
+    ScenarioFiles,
+    cache_dir,
+    parse_key_values,
+    sumo_version,
+)
 from tsc_env.simulation import sumo_binary, sumo_home
 
 GRID_PREFIX = "grid:"
@@ -98,6 +104,21 @@ def _bad(name: str, what: str) -> ValueError:
     return ValueError(f"bad grid scenario name {name!r}: {what}; valid: {_FORMAT}")
 
 
+def _param_value(key: str, raw: str) -> float | int:
+    """A grid key's value, of its type within its bounds (:data:`GRID_PARAMS`), else
+    ``ValueError`` naming it."""
+    _, typ, lo, hi, _ = GRID_PARAMS[key]
+    try:
+        value = typ(raw)
+    except ValueError:
+        raise ValueError(f"{key}={raw!r} is not a{'n integer' if typ is int else ' number'}"
+                         ) from None
+    if not (value >= lo and (hi is None or value <= hi)):  # also rejects nan
+        upper = "inf" if hi is None else f"{hi:g}"
+        raise ValueError(f"{key}={raw} is outside [{lo:g}, {upper}]")
+    return value
+
+
 def parse_grid_name(name: str) -> dict:
     """``grid:RxC[:key=value...]`` -> ``{"rows", "cols", <param>: value}`` (ValueError if bad)."""
     if not name.startswith(GRID_PREFIX):
@@ -110,25 +131,9 @@ def parse_grid_name(name: str) -> dict:
     if rows < 1 or cols < 1:
         which = f"R={rows}" if rows < 1 else f"C={cols}"
         raise _bad(name, f"size {size!r} has {which}; R and C must be >= 1")
-    out: dict = {"rows": rows, "cols": cols}
-    for opt in options:
-        key, eq, raw = opt.partition("=")
-        key = key.strip()
-        if not eq or key not in GRID_PARAMS:
-            raise _bad(name, f"option {opt!r} is not key=value with a known key")
-        if key in out:
-            raise _bad(name, f"option {key!r} is given twice")
-        _, typ, lo, hi, _ = GRID_PARAMS[key]
-        try:
-            value = typ(raw)
-        except ValueError:
-            raise _bad(name, f"{key}={raw!r} is not a{'n integer' if typ is int else ' number'}"
-                       ) from None
-        if not (value >= lo and (hi is None or value <= hi)):  # also rejects nan
-            upper = "inf" if hi is None else f"{hi:g}"
-            raise _bad(name, f"{key}={raw} is outside [{lo:g}, {upper}]")
-        out[key] = value
-    return out
+    return {"rows": rows, "cols": cols,
+            **parse_key_values(options, dict.fromkeys(GRID_PARAMS, _param_value),
+                               lambda what: _bad(name, what))}
 
 
 def grid_name(rows: int, cols: int, **params) -> str:
