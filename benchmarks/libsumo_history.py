@@ -12,7 +12,16 @@ the env's without its base-plan file: ``sumo -n NET -r ROUTES -b BEGIN -e END --
 ``--trace`` also records every vehicle's lane, position and speed each second in each run and
 prints the first second where a run differs from the fresh one, and the vehicles that differ
 then: the smallest reproduction (see docs/robustness.md, "Runs that depend on the process's
-history"). Writes ``--json`` (default ``benchmarks/results/libsumo_history.json``).
+history").
+
+Then the env's default backend, ``"process"`` (libsumo in a child forked from a process that
+never ran SUMO, :mod:`tsc_env.sim_process`), both ways it forks: ``--repeats`` runs of the map's
+:class:`~tsc_env.simulation.SimulationConfig` (the same window and seed, stepped to the end
+through :class:`~tsc_env.sim_process.ProcessSimulation`) in a new process that never ran libsumo
+(each child forked from that process), and as many after the in-process runs above (each child
+forked from the zygote), each tripinfo compared with plain ``sumo`` run on the same command line
+in a new process. Writes ``--json`` (default
+``benchmarks/results/libsumo_history.json``).
 """
 
 from __future__ import annotations
@@ -70,6 +79,45 @@ def run(name: str, until_s: int | None = None, trace: bool = False
     return hashlib.md5(body).hexdigest(), (seconds if trace else None)
 
 
+def process_config(name: str, tripinfo: str):
+    """The map's window as a :class:`SimulationConfig` for the ``"process"`` backend."""
+    from tsc_env.scenarios import get_scenario
+    from tsc_env.simulation import SimulationConfig
+
+    sc = get_scenario(name)
+    files = sc.files()
+    return SimulationConfig(files.net_file, tuple(files.route_files), sc.start_s, sc.end_s, seed=5,
+                            additional_files=tuple(files.additional_files),
+                            tripinfo_file=tripinfo, emissions=False, backend="process")
+
+
+def tripinfo_hash(path: str) -> str:
+    with open(path, "rb") as f:
+        body = f.read().split(b"-->")[-1]
+    os.remove(path)
+    return hashlib.md5(body).hexdigest()
+
+
+def process_runs(name: str, repeats: int) -> dict:
+    """Plain ``sumo`` in a new process, then ``repeats`` runs through the process backend."""
+    from tsc_env.sim_process import start_simulation
+    from tsc_env.simulation import sumo_binary
+
+    fd, tripinfo = tempfile.mkstemp(suffix=".xml")
+    os.close(fd)
+    cfg = process_config(name, tripinfo)
+    subprocess.run(cfg.command(sumo_binary("sumo")), check=True, capture_output=True)
+    plain = tripinfo_hash(tripinfo)
+    runs = []
+    for _ in range(repeats):
+        sim = start_simulation(cfg)
+        sim.step(cfg.end_s)
+        sim.close()
+        runs.append(tripinfo_hash(tripinfo))
+    return {"plain_sumo": plain[:8], "process_backend": [h[:8] for h in runs],
+            "equal_to_plain_sumo": sum(h == plain for h in runs)}
+
+
 def first_difference(name: str, a: list, b: list) -> dict | None:
     """The first second where two traces differ, and up to four vehicles that differ then."""
     from tsc_env.scenarios import get_scenario
@@ -91,7 +139,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--trace", action="store_true")
     p.add_argument("--json", default="benchmarks/results/libsumo_history.json")
     p.add_argument("--fresh", help=argparse.SUPPRESS)  # internal: one run, print its hash
+    p.add_argument("--direct", help=argparse.SUPPRESS)  # internal: process runs, print them
     args = p.parse_args(argv)
+    if args.direct:
+        print(json.dumps(process_runs(args.direct, args.repeats)))
+        return 0
     if args.fresh:
         digest, seconds = run(args.fresh, trace=args.trace)
         print(json.dumps({"hash": digest, "trace": seconds}))
@@ -111,11 +163,18 @@ def main(argv: list[str] | None = None) -> int:
             as_json = [json.loads(json.dumps(s)) for _, s in runs]  # tuples as the fresh's lists
             parts = [first_difference(name, fresh["trace"], s) for s in as_json]
             row["first_difference"] = next((d for d in parts if d is not None), None)
-        rows[name] = row
         print(f"{name}: {row['equal_to_fresh']}/{args.repeats} runs equal to a fresh process",
               flush=True)
         if row.get("first_difference"):
             print(f"  first difference: {row['first_difference']}", flush=True)
+        out = subprocess.run([sys.executable, __file__, "--direct", name, "--repeats",
+                              str(args.repeats)], capture_output=True, text=True, check=True)
+        row["process_forked_here"] = json.loads(out.stdout)
+        row["process_from_zygote"] = process_runs(name, args.repeats)
+        for way in ("process_forked_here", "process_from_zygote"):
+            print(f"  backend 'process' ({way}): {row[way]['equal_to_plain_sumo']}/"
+                  f"{args.repeats} runs equal to plain sumo", flush=True)
+        rows[name] = row
     write_json(args.json, {**stamp(), "maps": rows})
     return 0
 

@@ -17,8 +17,8 @@ What it does, top to bottom:
    padded ones are sliced away), turns the agents into the sub-envs of one vector env
    (``pettingzoo_env_to_vec_env_v1``) and makes it an SB3 ``VecEnv``
    (``concat_vec_envs_v1(..., 1, num_cpus=0, base_class="stable_baselines3")``). One copy of the
-   env in this process: libsumo runs one simulation per process, and a second copy here would
-   run on traci (``backend="auto"``) at ~10x the per-call cost.
+   env (more copies here would each run their episodes' libsumo in a child process of their
+   own, the default backend; ``num_cpus`` > 0 spreads them over cores).
 3. **PPO** (``VecMonitor`` for the raw episode returns, ``VecNormalize`` for observations and
    rewards: queues are counts, waiting times seconds, rewards about -100 to -2000). A timestep
    is one agent's decision: 5 per 150-s cycle, 60 per 30-min episode.

@@ -1,7 +1,8 @@
 """The registered env with default arguments runs in the field's clients: TorchRL's
 ``PettingZooWrapper`` (rollouts across resets, ``check_env_specs``), PettingZoo's own test suite
 (``parallel_api_test``, ``parallel_seed_test``, ``api_test``) and SuperSuit's vector envs; and the
-defaults that make it so: fixed numeric infos, ``backend="auto"`` (two live envs in one process),
+defaults that make it so: fixed numeric infos, ``backend="auto"`` (libsumo in a process of its own
+per run: any number of live envs in one process),
 copies that share nothing with the original.
 
 Real SUMO on arterial5 with a 3-cycle window (450 s) and a 30-s warm-up: the only argument given
@@ -101,8 +102,8 @@ def test_traces_and_metrics_without_breaking_the_schema(short):
 
 
 def test_two_live_envs_stepped_in_turn_give_the_numbers_of_each_alone(short):
-    def run_alone(seed):
-        env = CycleSignalEnv(short)
+    def run_alone(seed):  # in this process (arterial5's runs do not depend on its history)
+        env = CycleSignalEnv(short, backend="libsumo")
         out = episode(env, seed)
         assert env.backend_used == "libsumo"
         env.close()
@@ -123,23 +124,42 @@ def test_two_live_envs_stepped_in_turn_give_the_numbers_of_each_alone(short):
         warnings.simplefilter("always")
         o1, _ = first.reset(seed=3)
         o2, _ = second.reset(seed=4)
-        assert (first.backend_used, second.backend_used) == ("libsumo", "traci")
+        assert (first.backend_used, second.backend_used) == ("process", "process")
         r1, r2 = np.random.default_rng(3), np.random.default_rng(4)
         s1, s2 = [o1], [o2]
         while first.agents:  # in turn
             s1.append(first.step(sample(first, r1))[:4])
             s2.append(second.step(sample(second, r2))[:4])
         m1, m2 = first.episode_metrics.to_dict(), second.episode_metrics.to_dict()
-        first.reset(seed=3)  # `first` holds libsumo again, `second` traci again:
-        second.reset(seed=4)  # the fallback is said once per env, not per reset
-        assert second.backend_used == "traci"
-    fallback = [w for w in caught if issubclass(w.category, BackendFallbackWarning)]
-    assert len(fallback) == 1 and "traci" in str(fallback[0].message)
+        first.reset(seed=3)  # both live again, each its own child process
+        second.reset(seed=4)
+        assert second.backend_used == "process"
+    assert not [w for w in caught if issubclass(w.category, BackendFallbackWarning)]
     for seed, steps, metrics in ((3, s1, m1), (4, s2, m2)):
         want_steps, want_metrics = alone[seed]
         for got, want in zip(steps, want_steps, strict=True):
             assert pickle.dumps(got) == pickle.dumps(want), seed  # bit for bit
         assert metrics == want_metrics
+    first.close()
+    second.close()
+
+
+def test_without_fork_auto_falls_back_to_traci_for_a_second_live_env(short, monkeypatch):
+    # platforms without os.fork (Windows): "auto" is libsumo here for the first live env and
+    # traci for the others, said once per env
+    import tsc_env.simulation
+
+    monkeypatch.setattr(tsc_env.simulation, "FORK_AVAILABLE", False)
+    first, second = CycleSignalEnv(short), CycleSignalEnv(short)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        first.reset(seed=3)
+        second.reset(seed=4)
+        assert (first.backend_used, second.backend_used) == ("libsumo", "traci")
+        first.reset(seed=3)
+        second.reset(seed=4)
+    fallback = [w for w in caught if issubclass(w.category, BackendFallbackWarning)]
+    assert len(fallback) == 1 and "traci" in str(fallback[0].message)
     first.close()
     second.close()
 
@@ -191,8 +211,9 @@ def test_pettingzoo_parallel_api_test(short):
 def test_pettingzoo_parallel_seed_test(short):
     from pettingzoo.test import parallel_seed_test
 
-    # it builds two envs in this process and steps them in turn: the second runs on traci
-    with pytest.warns(BackendFallbackWarning):
+    # it builds two envs in this process and steps them in turn: each runs its own child
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", BackendFallbackWarning)
         parallel_seed_test(lambda: make(short), num_cycles=100)
 
 
@@ -217,7 +238,8 @@ def test_supersuit_vector_envs(short):
     venv = ss.concat_vec_envs_v1(vec, 2, num_cpus=0, base_class="gymnasium")
     n = 2 * len(env.possible_agents)
     try:
-        with pytest.warns(BackendFallbackWarning):  # the second copy runs on traci
+        with warnings.catch_warnings():  # both copies run libsumo, each in its own child
+            warnings.simplefilter("error", BackendFallbackWarning)
             obs, infos = venv.reset(seed=0)
         assert obs.shape == (n, *venv.observation_space.shape) and len(infos) == n
         rng = np.random.default_rng(0)

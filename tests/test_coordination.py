@@ -199,7 +199,8 @@ def audit(env: CycleSignalEnv, states, steps) -> None:
 def test_shared_mode_with_offsets_timing_audit(monkeypatch, current):
     sc = get_scenario("arterial5")
     short = dataclasses.replace(sc, end_s=sc.begin_s + 600, warmup_s=60)
-    env = CycleSignalEnv(short, plan=current.with_offsets(OFFSETS), record_trace=True)
+    env = CycleSignalEnv(short, plan=current.with_offsets(OFFSETS), record_trace=True,
+                         backend="libsumo")  # in this process, where the recording runs
     states = record_states(monkeypatch, lambda: env.possible_agents)
     assert env.cycle_mode == "shared" and env.decision_s == env.cycle_s == 150
     rng = np.random.default_rng(3)
@@ -225,7 +226,7 @@ def test_own_mode_timing_audit(monkeypatch, current):
     sc = get_scenario("arterial5")
     short = dataclasses.replace(sc, end_s=sc.begin_s + 600, warmup_s=60)
     env = CycleSignalEnv(short, plan=mixed_plan(current), cycle="own", decision_s=100,
-                         record_trace=True)
+                         record_trace=True, backend="libsumo")  # where the recording runs
     states = record_states(monkeypatch, lambda: env.possible_agents)
     assert env.cycle_mode == "own" and env.cycle_s is None and env.n_cycles == 6
     rng = np.random.default_rng(5)

@@ -19,7 +19,8 @@ from tsc_env.controllers import run_actuated
 from tsc_env.metrics import EMISSION_METRICS, METRIC_NAMES, EpisodeMetrics, episode_metrics
 from tsc_env.network import network_edges
 from tsc_env.rewards import co2_cycle_reward, needs_co2, resolve_reward
-from tsc_env.simulation import EDGE_CO2, LANE_QUEUE, Simulation, sumo_binary
+from tsc_env.sim_process import start_simulation
+from tsc_env.simulation import EDGE_CO2, LANE_QUEUE, sumo_binary
 
 ENV_MODULE = importlib.import_module("tsc_env.env")  # (``tsc_env.env`` is also a function)
 
@@ -158,7 +159,7 @@ def test_accumulate_edges_reads_co2_and_halting_per_second(tiny_arterial5):
     env = CycleSignalEnv(sc)
     cfg = dataclasses.replace(env.sumo_config(0), tripinfo_file=None, statistics_file=None)
     edges = network_edges(cfg.net_file, internal=True)
-    sim = Simulation(cfg).start()
+    sim = start_simulation(cfg)  # the env's default backend: libsumo in a child process
     try:
         sim.subscribe_edges(edges, (LANE_QUEUE, EDGE_CO2))
         sim.step(sc.begin_s)

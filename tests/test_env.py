@@ -210,7 +210,9 @@ def test_timing_audit_second_by_second(short_arterial5, monkeypatch):
             states[t] = {tl: self.signal_state(tl) for tl in env.possible_agents}
 
     monkeypatch.setattr(Simulation, "accumulate_edge_halting", recording)
-    env = CycleSignalEnv(short_arterial5, cycle_s=130)
+    # in this process, where the recording wrapper runs (the child of backend='process' runs
+    # the same Simulation code)
+    env = CycleSignalEnv(short_arterial5, cycle_s=130, backend="libsumo")
     rng = np.random.default_rng(7)
     env.reset(seed=0)
     cycles = []

@@ -135,10 +135,9 @@ def expected(env, actions) -> str:
 
 def snapshot(env):
     """Everything a refused action must leave as it was."""
-    import libsumo
-
-    tl = libsumo.trafficlight
-    return (env.time_s, libsumo.simulation.getTime(), libsumo.vehicle.getIDCount(),
+    conn = env.simulation.conn  # SUMO itself (in the run's child process)
+    tl = conn.trafficlight
+    return (env.time_s, conn.simulation.getTime(), conn.vehicle.getIDCount(),
             tuple(env.agents),
             tuple((tl.getProgram(t), tl.getPhase(t), tl.getNextSwitch(t))
                   for t in env.possible_agents))

@@ -200,11 +200,13 @@ def test_training_needs_no_simulator(small_dataset, tmp_path, monkeypatch):
     root, sc = small_dataset
     plan = sc.current_plan()
     from tsc_env import simulation
+    from tsc_env.sim_process import ProcessSimulation
 
     def refuse(self):
         raise AssertionError("a simulator was started during training")
 
     monkeypatch.setattr(simulation.Simulation, "start", refuse)
+    monkeypatch.setattr(ProcessSimulation, "start", refuse)
     monkeypatch.setitem(sys.modules, "libsumo", None)
     monkeypatch.setitem(sys.modules, "traci", None)
     cfg = paper_config(iterations=6, eval_every=3, batch_size=8)

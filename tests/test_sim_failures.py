@@ -111,10 +111,31 @@ def test_killed_sumo_process_is_a_sumo_error_and_reset_is_clean(short_arterial5)
         env.close()
 
 
+def test_killed_child_process_is_a_sumo_error_and_reset_is_clean(short_arterial5):
+    """The default backend ("process"): SIGKILL the run's child process mid-episode (as a SUMO
+    crash would end it); the next step raises SumoError saying the process died, this process
+    lives on, and reset starts a new child whose episode is identical to an undisturbed one."""
+    env = CycleSignalEnv(short_arterial5)
+    try:
+        clean = first_cycle(env, seed=3)
+        pid = env.simulation.pid
+        os.kill(pid, signal.SIGKILL)
+        with pytest.raises(SumoError, match=r"SUMO's process died during 'install_cycle'"):
+            env.step(base_actions(env))
+        assert env.agents == [] and env.simulation is None
+        assert first_cycle(env, seed=3) == clean
+        assert env.simulation.pid != pid
+        while env.agents:
+            env.step(base_actions(env))
+        assert env.episode_metrics.inserted > 0
+    finally:
+        env.close()
+
+
 def test_libsumo_closed_behind_the_envs_back_is_a_sumo_error(short_arterial5):
     import libsumo
 
-    env = CycleSignalEnv(short_arterial5)
+    env = CycleSignalEnv(short_arterial5, backend="libsumo")
     try:
         clean = first_cycle(env, seed=2)
         libsumo.close()  # the in-process simulation is gone

@@ -75,9 +75,11 @@ Arguments of :class:`CycleSignalEnv`:
                   CO2 / fuel / NOx metrics. ``False`` leaves them NaN and runs SUMO about 20%
                   faster with the same traffic (the device only records); the stages that only
                   read waiting (NES queries, exploration, checkpoint evaluation) turn it off
-``backend``       ``"auto"`` (default): libsumo for the first live env in the process, traci
-                  for the others (a :class:`~tsc_env.simulation.BackendFallbackWarning`, once
-                  per env); ``"libsumo"`` (one live env per process) or ``"traci"``
+``backend``       ``"auto"`` (default): ``"process"``, libsumo in a process of its own for each
+                  episode (:mod:`tsc_env.sim_process`): every episode gives what plain ``sumo``
+                  gives, whatever the process ran before, and any number of live envs per
+                  process; ``"libsumo"`` (in this process: one live env per process, and on a
+                  few maps an episode can depend on the process's history) or ``"traci"``
 ``render_mode``   ``None`` (default: nothing drawn, nothing more read from SUMO);
                   ``"rgb_array"``: frames drawn headless (:mod:`tsc_env.render`) every
                   ``render_every_s`` seconds, ``render()`` returns the frame of the current
@@ -167,12 +169,14 @@ from tsc_env.render import (
     check_render_mode,
     check_width_px,
     net_renderer,
+    read_frame_state,
     signal_status,
 )
 from tsc_env.rewards import RewardFn, co2_cycle_reward, cycle_reward, needs_co2, resolve_reward
 from tsc_env.scenarios import Scenario, get_scenario
 from tsc_env.sensors import FAULT_FILLS as FAULT_FILLS  # also importable from here
 from tsc_env.sensors import Sensors, check_fill, check_missing_flag
+from tsc_env.sim_process import ProcessSimulation, start_simulation
 from tsc_env.simulation import (
     EDGE_CO2,
     LANE_QUEUE,
@@ -446,7 +450,7 @@ class CycleSignalEnv(ParallelEnv):
         """No episode yet (``step`` before ``reset`` is refused); the work folder with the base
         plan's additional file; the generator of the SUMO seeds of ``reset()`` without a seed."""
         self._seed_rng = np.random.default_rng(seed)
-        self._sim: Simulation | None = None
+        self._sim: Simulation | ProcessSimulation | None = None
         self._workdir: Path | None = None  # made at reset, removed at close
         self._ensure_workdir()
         self._time = self.scenario.begin_s
@@ -520,7 +524,7 @@ class CycleSignalEnv(ParallelEnv):
         self.sensors.reset(self.possible_agents, self.seed_used, self.n_cycles)
         self._cycle_index = 0
         self._ensure_workdir()
-        self._sim = Simulation(self._start_config(self.seed_used)).start()
+        self._sim = start_simulation(self._start_config(self.seed_used))
         self.backend_used = self._sim.backend
         sim = self._sim
         sim.watch_edges(self._edges, (LANE_QUEUE, EDGE_CO2) if self.reads_co2 else
@@ -677,7 +681,7 @@ class CycleSignalEnv(ParallelEnv):
         return list(self._frame_times)
 
     @property
-    def simulation(self) -> Simulation | None:
+    def simulation(self) -> Simulation | ProcessSimulation | None:
         """The live SUMO run (``None`` between episodes), for tools that read SUMO directly
         (or, in human mode, drive sumo-gui's view: ``env.simulation.conn.gui``); anything that
         changes SUMO's state through it voids the env's guarantees."""
@@ -914,7 +918,9 @@ class CycleSignalEnv(ParallelEnv):
             self._renderer = net_renderer(self.files.net_file, tuple(self.possible_agents),
                                           self.render_width_px, self.render_color_by)
         statuses = [signal_status(a, *self._running[a], time_s) for a in self.possible_agents]
-        frame = self._renderer.frame(self._sim.conn, time_s, statuses, self.render_title)
+        vehicles, states = read_frame_state(self._sim, self._renderer.color_by,
+                                            self._renderer.tls_ids)
+        frame = self._renderer.draw(time_s, vehicles, states, statuses, self.render_title)
         self._current_frame = (time_s, frame)
         return frame
 

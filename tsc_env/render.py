@@ -304,6 +304,17 @@ def read_signal_states(conn, tls_ids: Sequence[str]) -> dict[str, str]:
     return {t: get(t) for t in tls_ids}
 
 
+def read_frame_state(sim, color_by: str, tls_ids: Sequence[str]
+                     ) -> tuple[VehicleSnapshot, dict[str, str]]:
+    """What a frame of run ``sim`` shows now: its vehicles and ``tls_ids``' signal states. A run
+    in a child process (:class:`~tsc_env.sim_process.ProcessSimulation`) reads both there, in one
+    message; any other through its ``conn``."""
+    in_child = getattr(sim, "snapshot", None)
+    if in_child is not None:
+        return in_child(color_by, tls_ids)
+    return read_vehicles(sim.conn, color_by), read_signal_states(sim.conn, tls_ids)
+
+
 # -- drawing ------------------------------------------------------------------------------------
 def _font(size_px: int) -> ImageFont.ImageFont:
     try:

@@ -210,14 +210,12 @@ class WorkerPool:
     across :meth:`map` calls (NES evaluates one generation per call) until :meth:`close`.
 
     ``fresh_worker_per_task=True`` gives every task a new worker process (up to ``workers`` at a
-    time, each a one-process pool of its own, so a dead one is retried like any). Measured: a
-    libsumo run on cologne1 that follows any earlier run in the same process (of another map or
-    of cologne1 itself) does not always reproduce the same seed's run in a fresh process
-    (cologne1 after arterial5: 27.205 s mean waiting against 27.240 s; the other bundled maps
-    are unaffected: docs/robustness.md, ``benchmarks/libsumo_history.py``), so runs that mix
-    scenarios in one pool (``tsc bench``) use it; runs of one scenario (NES, evaluation) keep
-    their workers for speed, so on cologne1 their queries can differ from a fresh process's in
-    the last digits.
+    time, each a one-process pool of its own, so a dead one is retried like any): nothing a task
+    leaves in its process (a third-party agent's state, an in-process libsumo run) reaches the
+    next one; ``tsc bench`` uses it. The env's default backend already runs every episode's
+    libsumo in a child process of its own (:mod:`tsc_env.sim_process`), so the episodes of a
+    kept worker (NES and CMA-ES queries, evaluations) are fresh-process runs on every map too
+    (docs/robustness.md).
     """
 
     def __init__(self, workers: int | None = None, *, max_retries: int = 3,

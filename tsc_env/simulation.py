@@ -1,14 +1,15 @@
 """One SUMO run: start, install cycle plans, step, read lanes, close. Nothing RL-specific.
 
-libsumo (the default backend) runs SUMO inside this process and allows exactly one simulation per
-process: a second ``start`` would silently replace the first. :class:`Simulation` therefore keeps a
-process-wide record of the live libsumo run and refuses to start another one while it is open.
-Parallel work uses worker processes (or Ray actors), one simulation each. The ``traci`` backend
-(a SUMO subprocess over a socket) allows several per process at roughly ten times the per-call
-cost. ``backend="auto"`` (the env's default) picks per run (:func:`resolve_backend`): libsumo when
-no libsumo run is open in the process, else traci (the env says so once, with a
-:class:`BackendFallbackWarning`), so two live envs in one process work without any argument.
-Both backends give the same numbers, bit for bit.
+libsumo runs SUMO inside a process and allows exactly one simulation per process: a second
+``start`` would silently replace the first. :class:`Simulation` therefore keeps a process-wide
+record of the live libsumo run and refuses to start another one while it is open (``"auto"`` here:
+libsumo, or traci while a libsumo run is open). And a libsumo run can depend on what the process
+ran before (docs/robustness.md). ``backend="process"`` (what ``"auto"`` means for the env, where
+the platform can fork) runs each simulation's libsumo in a child process of its own
+(:mod:`tsc_env.sim_process`, whose ``start_simulation`` starts a run on any backend), so every
+run is a fresh-process run and several can be live at once. The ``traci`` backend (a SUMO
+subprocess over a socket) allows several per process at roughly ten times the per-call cost.
+Every backend gives the same numbers, bit for bit (in a fresh process, for ``"libsumo"``).
 
 Installing a plan (measured on SUMO 1.28; the timing-audit tests in tests/test_env.py check it): at
 the cycle boundary a new ``trafficlight.Logic`` with the program id that is *not* running (two ids
@@ -40,18 +41,27 @@ from tsc_env.plan import IntersectionProgram, Phase
 _LIVE_LIBSUMO: Simulation | None = None
 """The libsumo simulation that is open in this process, if any."""
 
-BACKENDS = ("auto", "libsumo", "traci")
-"""``backend=``: ``"libsumo"`` (in-process, one live run per process), ``"traci"`` (a SUMO
-subprocess; several per process, ~10x the per-call cost), ``"auto"`` (libsumo for the first live
-run in the process, traci for the others)."""
+_LIBSUMO_STARTED = False
+"""Whether this process has started a libsumo run (then its memory holds a run's traces, and
+:mod:`tsc_env.sim_process` forks its runs from a clean zygote instead of from this process)."""
+
+BACKENDS = ("auto", "process", "libsumo", "traci")
+"""``backend=``: ``"process"`` (libsumo in a process of its own for each run,
+:mod:`tsc_env.sim_process`: the same numbers in any process history, several live runs per
+process), ``"libsumo"`` (in this process: the fewest messages, one live run per process, and on
+a few maps a run can depend on what the process ran before), ``"traci"`` (a SUMO subprocess over a
+socket; several per process, ~10x the per-call cost), ``"auto"`` (``"process"`` where the
+platform can fork; elsewhere libsumo for the first live run in the process, traci for the
+others)."""
 
 
 def check_backend(backend: object) -> str:
     """``backend`` if it is one of :data:`BACKENDS`, else a ``ValueError`` listing them."""
     if not isinstance(backend, str) or backend not in BACKENDS:
-        raise ValueError(f"backend={backend!r}; valid: 'auto' (libsumo for the first live "
-                         "simulation in the process, traci for the others), 'libsumo' (one live "
-                         "simulation per process), 'traci' (several per process, slower)")
+        raise ValueError(f"backend={backend!r}; valid: 'auto' ('process' where the platform "
+                         "can fork), 'process' (libsumo in a process of its own for each run), "
+                         "'libsumo' (in this process, one live simulation per process), 'traci' "
+                         "(several per process, slower)")
     return backend
 
 
@@ -60,13 +70,29 @@ def libsumo_in_use() -> bool:
     return _LIVE_LIBSUMO is not None
 
 
+def libsumo_started() -> bool:
+    """Whether this process has ever started a libsumo run (its memory then holds a run's
+    traces)."""
+    return _LIBSUMO_STARTED
+
+
 def resolve_backend(backend: str) -> str:
-    """The backend a run started now uses: ``"auto"`` is libsumo unless a libsumo run is open
-    in this process, then traci; ``"libsumo"`` and ``"traci"`` are themselves."""
+    """The backend a run started now uses: ``"auto"`` is ``"process"`` where the platform can
+    fork, else libsumo unless a libsumo run is open in this process, then traci; the others are
+    themselves."""
     check_backend(backend)
     if backend != "auto":
         return backend
+    return "process" if FORK_AVAILABLE else in_process_backend()
+
+
+def in_process_backend() -> str:
+    """The backend of a run in this process: libsumo, or traci while a libsumo run is open."""
     return "traci" if libsumo_in_use() else "libsumo"
+
+
+FORK_AVAILABLE = hasattr(os, "fork")
+"""Whether this platform can run the ``"process"`` backend (POSIX)."""
 
 
 class SumoError(RuntimeError):
@@ -123,8 +149,9 @@ class SimulationConfig:
     time_to_teleport_s: int = 300
     extra_args: tuple[str, ...] = ()
     backend: str = "libsumo"
-    """``"libsumo"``, ``"traci"`` or ``"auto"`` (resolved when the run starts:
-    :func:`resolve_backend`; the run's own is :attr:`Simulation.backend`)."""
+    """One of :data:`BACKENDS` (``"auto"`` resolved when the run starts:
+    :func:`resolve_backend`; the run's own is :attr:`Simulation.backend`; ``"process"`` runs
+    through :func:`tsc_env.sim_process.start_simulation`)."""
     warnings: bool = False
     """SUMO's warnings (teleports, emergency braking) on stderr; errors always surface."""
     emissions: bool = True
@@ -207,9 +234,13 @@ class Simulation:
 
     # -- lifecycle ---------------------------------------------------------------------------
     def start(self) -> Simulation:
-        global _LIVE_LIBSUMO
+        global _LIVE_LIBSUMO, _LIBSUMO_STARTED
         cfg = self.config
-        backend = resolve_backend(cfg.backend)
+        if cfg.backend == "process":
+            raise ValueError("backend='process' runs through tsc_env.sim_process."
+                             "start_simulation(config) (a ProcessSimulation); a Simulation runs "
+                             "in this process: 'libsumo', 'traci' or 'auto'")
+        backend = in_process_backend() if cfg.backend == "auto" else cfg.backend
         for f in (cfg.net_file, *cfg.route_files, *cfg.additional_files):
             if not os.path.isfile(f):
                 raise FileNotFoundError(f"SUMO input file not found (or not a file): {f}")
@@ -223,6 +254,7 @@ class Simulation:
                     "or pass backend='auto' or 'traci'")
             import libsumo
 
+            _LIBSUMO_STARTED = True
             failed: Exception | None = None
             with _capture_stderr() as err:
                 try:
@@ -415,6 +447,7 @@ class Simulation:
 
     def signal_state(self, tls_id: str) -> str:
         return self.conn.trafficlight.getRedYellowGreenState(tls_id)
+
 
     # -- reading the network -----------------------------------------------------------------
     def subscribe_edges(self, edge_ids: Sequence[str], variables: Sequence[int]) -> None:

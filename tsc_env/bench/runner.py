@@ -121,9 +121,10 @@ def run_bench(scenarios: Sequence[str | Scenario], controllers: Sequence[str],
         if progress:
             progress(episode_key(sc, c, s, f, fault_fill))
 
-    # one fresh worker per episode: an episode's numbers never depend on what ran before it in
-    # the same process (see WorkerPool)
-    with WorkerPool(workers, max_retries=max_retries, fresh_worker_per_task=True) as pool:
+    # kept workers: every episode's SUMO runs in a process of its own anyway (the env's default
+    # backend, tsc_env.sim_process; SUMO's actuated control runs plain sumo), so an episode's
+    # numbers never depend on what its worker ran before
+    with WorkerPool(workers, max_retries=max_retries) as pool:
         pool.map(run_bench_episode,
                  [(resolved[sc], c, s, plans.get((sc, c)), f, fault_fill)
                   for sc, c, s, f in todo],
