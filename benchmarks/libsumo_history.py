@@ -21,7 +21,8 @@ through :class:`~tsc_env.sim_process.ProcessSimulation`) in a new process that n
 (each child forked from that process), and as many after the in-process runs above (each child
 forked from the zygote), each tripinfo compared with plain ``sumo`` run on the same command line
 in a new process. Writes ``--json`` (default
-``benchmarks/results/libsumo_history.json``).
+``benchmarks/results/libsumo_history.json``) after each map, atomically; a rerun with the same
+``--repeats`` resumes after the maps it holds.
 """
 
 from __future__ import annotations
@@ -149,7 +150,14 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps({"hash": digest, "trace": seconds}))
         return 0
     rows = {}
+    if os.path.exists(args.json):  # resume: the maps a previous run of these settings finished
+        with open(args.json) as f:
+            done = json.load(f)
+        if done.get("repeats") == args.repeats:
+            rows = {k: v for k, v in done.get("maps", {}).items() if k in args.maps}
     for name in args.maps:
+        if name in rows:
+            continue
         out = subprocess.run([sys.executable, __file__, "--fresh", name]
                              + (["--trace"] if args.trace else []),
                              capture_output=True, text=True, check=True).stdout
@@ -175,7 +183,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  backend 'process' ({way}): {row[way]['equal_to_plain_sumo']}/"
                   f"{args.repeats} runs equal to plain sumo", flush=True)
         rows[name] = row
-    write_json(args.json, {**stamp(), "maps": rows})
+        write_json(args.json, {**stamp(), "repeats": args.repeats, "maps": rows})  # per map
     return 0
 
 

@@ -235,9 +235,10 @@ class ProcessSimulation:
 
     def __del__(self) -> None:  # a dropped run: the child sees the socket close and exits
         conn = getattr(self, "_conn", None)
-        if conn is not None:
-            conn.close()
-        _reap(getattr(self, "_own_pid", None), wait=False)
+        with contextlib.suppress(Exception):  # also at interpreter exit, when globals are gone
+            if conn is not None:
+                conn.close()
+            _reap(getattr(self, "_own_pid", None), wait=False)
 
     # -- messages --------------------------------------------------------------------------
     def _request(self, method: str, *args):
