@@ -89,11 +89,10 @@ class _Zygote:
             pass_fds=(theirs.fileno(),), env=env, stdin=subprocess.DEVNULL)
         theirs.close()
         self.conn = Connection(ours.detach())
-        self.pid = os.getpid()
         self.lock = threading.Lock()
 
     def alive(self) -> bool:
-        return self.pid == os.getpid() and self.process.poll() is None
+        return self.process.poll() is None
 
     def fork(self) -> tuple[int, Connection]:
         """A new child of the zygote: its process id and its connection to this process."""
@@ -130,19 +129,30 @@ def _fork_child() -> tuple[int, Connection, bool]:
     process's own child (forked from here; else the zygote's)."""
     if libsumo_started() or threading.active_count() > 1:
         return (*_zygote().fork(), False)
+    pid, ours = _fork_server()
+    return pid, Connection(ours.detach()), True
+
+
+def _fork_server(*inherited: Connection) -> tuple[int, socket.socket]:
+    """Fork a child that serves one run (:func:`_serve`) over a new socket pair: its process id
+    and this side's socket. The child closes ``inherited`` (its parent's connections), ignores
+    Ctrl-C (the client's to handle) and leaves without its parent's clean-up."""
     ours, theirs = socket.socketpair()
     pid = os.fork()
-    if pid == 0:  # the child: serve one run, then leave without this process's clean-up
+    if pid == 0:
         code = 1
         try:
+            for conn in inherited:
+                conn.close()
             ours.close()
-            signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the client's to handle
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.signal(signal.SIGCHLD, signal.SIG_DFL)
             _serve(Connection(theirs.detach()))
             code = 0
         finally:
             os._exit(code)
     theirs.close()
-    return pid, Connection(ours.detach()), True
+    return pid, ours
 
 
 def _reap(pid: int | None, wait: bool) -> None:
@@ -191,15 +201,12 @@ class ProcessSimulation:
 
     # -- lifecycle -------------------------------------------------------------------------
     def start(self) -> ProcessSimulation:
-        for f in (self.config.net_file, *self.config.route_files, *self.config.additional_files):
-            if not os.path.isfile(f):
-                raise FileNotFoundError(f"SUMO input file not found (or not a file): {f}")
         self.pid, self._conn, own = _fork_child()
         self._own_pid = self.pid if own else None
         self.failure = None
         try:
             self._request("start", dataclasses.replace(self.config, backend="libsumo"))
-        except SumoError:
+        except BaseException:  # SUMO's error, a missing input file: the child has left
             self._disconnect()
             raise
         return self
@@ -340,19 +347,7 @@ def zygote_main(fd: int) -> None:
             conn.recv()
         except (EOFError, OSError):
             return
-        ours, theirs = socket.socketpair()
-        pid = os.fork()
-        if pid == 0:  # the child: serve one run, then leave without the zygote's clean-up
-            code = 1
-            try:
-                conn.close()
-                ours.close()
-                signal.signal(signal.SIGCHLD, signal.SIG_DFL)
-                _serve(Connection(theirs.detach()))
-                code = 0
-            finally:
-                os._exit(code)
-        theirs.close()
+        pid, ours = _fork_server(conn)
         conn.send(pid)
         send_handle(conn, ours.fileno(), pid)
         ours.close()
